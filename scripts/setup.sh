@@ -52,17 +52,20 @@ py_ok() {  # $1 = interpreter; wheels need exactly 3.11 (cp311), system ROS >= 3
     local want="$2"
     "$1" -c "import sys; v=sys.version_info[:2]; sys.exit(0 if (v==(3,11) if '$want'=='wheels' else v>=(3,11)) else 1)" 2>/dev/null
 }
+# The interpreter itself, not a venv's copy: with .venv activated, python3.11 is
+# .venv/bin/python3.11, and a venv must not be rebuilt from its own interpreter.
+base_python() { "$1" -c 'import sys; print(getattr(sys, "_base_executable", "") or sys.executable)'; }
 PY=""
 if [[ "$mode" == wheels ]]; then
     for c in python3.11 python3; do
-        if command -v "$c" >/dev/null 2>&1 && py_ok "$c" wheels; then PY="$("$c" -c 'import sys; print(sys.executable)')"; break; fi
+        if command -v "$c" >/dev/null 2>&1 && py_ok "$c" wheels; then PY="$(base_python "$c")"; break; fi
     done
     [[ -n "$PY" ]] || die "Python 3.11 not found (the ROS 2 wheels are cp311): install it, e.g. 'apt-get install python3.11 python3.11-venv python3.11-dev'"
 else
     # the interpreter the ROS install was built for: the one that can import rclpy
     for c in /usr/bin/python3 python3; do
         if command -v "$c" >/dev/null 2>&1 && py_ok "$c" system && "$c" -c 'import rclpy' 2>/dev/null; then
-            PY="$("$c" -c 'import sys; print(sys.executable)')"; break
+            PY="$(base_python "$c")"; break
         fi
     done
     [[ -n "$PY" ]] || die "ROS 2 Jazzy is sourced but no python3 >= 3.11 can import rclpy"
