@@ -12,12 +12,14 @@ it writes {"odom": [[stamp_ns, recv_ns], ...], "torques": [...]} to FILE.
 ``echo``: re-publishes every Odometry of one topic on another. ``ping``: publishes
 an Odometry (pose.position.x = sequence number), waits until it comes back through
 the echo processes, and repeats, back to back; writes the round-trip times (ns).
-All use the graph's control QoS (reliable, keep-last 10, volatile) and spin a
-SingleThreadedExecutor with spin_once, as the nodes do (ros/node_base.py).
+All use the graph's control QoS (reliable, keep-last 10, volatile) and spin the
+nodes' executor (ros/executor.py LeanExecutor, after gc.freeze(), as
+ros/node_base.py does).
 """
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import signal
 import sys
@@ -25,7 +27,7 @@ import time
 
 import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
+from uav_ugv_formation.ros.executor import LeanExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -37,8 +39,10 @@ def stamp_ns(stamp) -> int:
 
 
 def spin_until_signal(node, stop: dict) -> None:
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()
     executor.add_node(node)
+    gc.collect()
+    gc.freeze()
     while rclpy.ok() and not stop["sig"]:
         executor.spin_once(timeout_sec=0.05)
     executor.remove_node(node)
@@ -89,8 +93,10 @@ def ping(args) -> None:
     got = {"seq": -1}
     node.create_subscription(Odometry, args.in_topic, lambda m: got.__setitem__("seq", int(m.pose.pose.position.x)),
                              QOS)
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()
     executor.add_node(node)
+    gc.collect()
+    gc.freeze()
     deadline = time.monotonic() + 30.0
     while time.monotonic() < deadline and not stop["sig"] and (
             pub.get_subscription_count() == 0 or node.count_publishers(args.in_topic) == 0):

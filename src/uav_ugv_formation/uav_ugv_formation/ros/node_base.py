@@ -1,12 +1,13 @@
 """Start-up and shutdown shared by every node.
 
 ``run(NodeClass)``: rclpy.init, build the node (a bad scenario prints one line
-naming the key and exits 2), spin a SingleThreadedExecutor until the node asks
-to stop or SIGINT/SIGTERM arrives, then destroy cleanly and return the node's
+naming the key and exits 2), spin a :class:`ros.executor.LeanExecutor` (after ``gc.freeze()`` of
+everything built at start-up) until the node asks to stop or SIGINT/SIGTERM arrives, then destroy cleanly and return the node's
 exit code.
 """
 from __future__ import annotations
 
+import gc
 import json
 import signal
 import sys
@@ -16,11 +17,12 @@ from typing import Callable, Optional
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from ..core.errors import ScenarioError
 from ..core.scenario import Scenario, load_scenario
+from .executor import LeanExecutor
 
 
 class GraphNode(Node):
@@ -103,9 +105,14 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
         except ScenarioError as exc:
             print(f"{sys.argv[0].rsplit('/', 1)[-1]}: bad scenario: {exc}", file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()
         for node in nodes:
             executor.add_node(node)
+        # Everything built so far (modules, scenario, IPF, rclpy entities) lives as long
+        # as the process: keep it out of the cyclic GC, whose full collections over
+        # those ~10^5 objects otherwise stall a control step by tens of ms.
+        gc.collect()
+        gc.freeze()
         while rclpy.ok() and stop["sig"] is None and any(n.exit_code is None for n in nodes):
             executor.spin_once(timeout_sec=0.05)
             for node in nodes:     # a node that is done leaves the executor (and says goodbye) at once

@@ -1,0 +1,188 @@
+"""A lean single-threaded executor: one wait per wake-up, every ready entity served.
+
+rclpy's ``SingleThreadedExecutor.spin_once`` (rclpy 7.1, Jazzy) builds a new
+wait set, a timeout timer and one ``Task`` per callback, and serves a single
+callback per wait: with ~10 entities per node that costs 150-300 µs per
+callback, which was most of the graph's CPU per lockstep step (see
+``bench/README.md``). :class:`LeanExecutor` keeps one ``rcl`` wait set (sized
+again only when the node set changes), and after each wait serves every ready
+timer, subscription (one message each: more queued ones wake the next wait at
+once), service, client and guard condition, in that order, node by node.
+Waitables (the QoS event handlers rclpy gives every publisher and
+subscription, ~4 per topic end) are waited on only every ``events_period_s``
+(0.25 s): an rcl event stays pending until taken, so none is lost, it is just
+served up to that much later, and the per-wake cost stays independent of the
+number of event handlers.
+
+Same semantics as the single-threaded executor for what the graph uses:
+callbacks run in this thread, one at a time, so callback groups need no
+locking; coroutine callbacks are driven to completion (they must not wait on
+futures the executor would have to resolve). Entities created or destroyed
+inside a callback take effect at the next wake-up. Not thread-safe: spin it
+from one thread, destroy its nodes only after spinning.
+"""
+from __future__ import annotations
+
+import inspect
+import time
+from typing import Any, Callable, Optional
+
+import rclpy
+from rclpy.exceptions import InvalidHandle
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.subscription import Subscription
+
+
+_IS_COROUTINE: dict[int, bool] = {}
+
+
+def _call(callback: Callable, *args) -> Any:
+    """Call a callback; drive a coroutine callback to its end."""
+    key = id(callback)
+    coro = _IS_COROUTINE.get(key)
+    if coro is None:
+        coro = _IS_COROUTINE[key] = inspect.iscoroutinefunction(callback)
+    if coro:
+        return _drive(callback(*args))
+    return callback(*args)
+
+
+def _drive(coro) -> Any:
+    try:
+        while True:
+            coro.send(None)
+    except StopIteration as stop:
+        return stop.value
+
+
+class LeanExecutor:
+    """Single-threaded executor that serves every ready entity per wait (see module doc)."""
+
+    def __init__(self, context: Optional[rclpy.context.Context] = None, events_period_s: float = 0.25) -> None:
+        self._context = context or rclpy.get_default_context()
+        self._nodes: list[Node] = []
+        self._wait_sets: dict[tuple, Any] = {}     # by entity counts: with and without events
+        self._events_period = events_period_s
+        self._events_next = 0.0
+
+    # ------------------------------------------------------------------ nodes
+    def add_node(self, node: Node) -> bool:
+        if node in self._nodes:
+            return False
+        self._nodes.append(node)
+        return True
+
+    def remove_node(self, node: Node) -> None:
+        if node in self._nodes:
+            self._nodes.remove(node)
+
+    def get_nodes(self) -> list[Node]:
+        return list(self._nodes)
+
+    # ------------------------------------------------------------------ spinning
+    def spin_once(self, timeout_sec: Optional[float] = None) -> int:
+        """Wait up to timeout_sec (None: forever) and serve everything ready; return callbacks run."""
+        subs, timers, services, clients, guards, waitables = [], [], [], [], [], []
+        for node in self._nodes:
+            subs += node.subscriptions
+            timers += node.timers
+            services += node.services
+            clients += node.clients
+            guards += node.guards
+            waitables += node.waitables
+        now = time.monotonic()
+        with_events = now >= self._events_next
+        if with_events:
+            self._events_next = now + self._events_period
+        else:
+            waitables = []
+        n_events = sum(w.get_num_entities().num_events for w in waitables)
+        sizes = (len(subs), len(guards), len(timers), len(clients), len(services), n_events)
+        ws = self._wait_sets.get(sizes)
+        if ws is None:
+            if len(self._wait_sets) > 8:
+                self._wait_sets.clear()
+            with self._context.handle:
+                ws = self._wait_sets[sizes] = _rclpy.WaitSet(*sizes, self._context.handle)
+        ws.clear_entities()
+        for s in subs:
+            ws.add_subscription(s.handle)
+        for t in timers:
+            ws.add_timer(t.handle)
+        for srv in services:
+            ws.add_service(srv.handle)
+        for c in clients:
+            ws.add_client(c.handle)
+        for g in guards:
+            ws.add_guard_condition(g.handle)
+        for w in waitables:
+            w.add_to_wait_set(ws)
+        ws.wait(-1 if timeout_sec is None else int(timeout_sec * 1e9))
+        if not self._context.ok():
+            return 0
+        served = 0
+        ready = ws.get_ready_entities('timer')
+        for t in timers:
+            if t.handle.pointer in ready:
+                try:
+                    if not t.handle.is_timer_ready():
+                        continue          # cancelled meanwhile (rcl reports those as ready)
+                    t.handle.call_timer()
+                except InvalidHandle:
+                    continue
+                _call(t.callback)
+                served += 1
+        ready = ws.get_ready_entities('subscription')
+        for s in subs:
+            if s.handle.pointer in ready:
+                served += self._take(s)
+        ready = ws.get_ready_entities('service')
+        for srv in services:
+            if srv.handle.pointer in ready:
+                try:
+                    request, header = srv.handle.service_take_request(srv.srv_type.Request)
+                except InvalidHandle:
+                    continue
+                if header is not None:
+                    srv.send_response(_call(srv.callback, request, srv.srv_type.Response()), header)
+                    served += 1
+        ready = ws.get_ready_entities('client')
+        for c in clients:
+            if c.handle.pointer in ready:
+                try:
+                    header, response = c.handle.take_response(c.srv_type.Response)
+                except InvalidHandle:
+                    continue
+                if header is not None:
+                    try:
+                        future = c.get_pending_request(header.request_id.sequence_number)
+                    except KeyError:
+                        continue          # the request was cancelled
+                    future.set_result(response)
+                    served += 1
+        ready = ws.get_ready_entities('guard_condition')
+        for g in guards:
+            if g.handle.pointer in ready and g.callback is not None:
+                _call(g.callback)
+                served += 1
+        for w in waitables:
+            if w.is_ready(ws):
+                _drive(w.execute(w.take_data()))
+                served += 1
+        return served
+
+    @staticmethod
+    def _take(sub: Subscription) -> int:
+        """Take one message from the subscription and serve it."""
+        try:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        except InvalidHandle:
+            return 0
+        if taken is None:
+            return 0
+        if sub._callback_type is Subscription.CallbackType.WithMessageInfo:
+            _call(sub.callback, *taken)
+        else:
+            _call(sub.callback, taken[0])
+        return 1

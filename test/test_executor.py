@@ -1,0 +1,126 @@
+"""ros/executor.py LeanExecutor: what the nodes rely on, over real rclpy entities and Fast DDS.
+
+Subscriptions (plain and with message info) get every message in order, timers
+fire and a cancelled one does not, coroutine callbacks run, the nodes'
+parameter services answer a client in another context (what ``ros2 param``
+does), and entities created inside a callback are served from the next wait.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import pytest
+
+if os.environ.get("UAV_UGV_REQUIRE_ROS") == "1":
+    import rclpy
+else:
+    rclpy = pytest.importorskip("rclpy")
+
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from std_msgs.msg import Int32  # noqa: E402
+
+from uav_ugv_formation.ros.executor import LeanExecutor  # noqa: E402
+
+QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture()
+def ctx(monkeypatch):
+    monkeypatch.setenv("ROS_DOMAIN_ID", "173")
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    c = Context()
+    rclpy.init(context=c)
+    yield c
+    c.try_shutdown()
+
+
+def spin_until(ex: LeanExecutor, cond, timeout: float = 10.0) -> None:
+    end = time.monotonic() + timeout
+    while not cond() and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.05)
+    assert cond(), "condition not reached"
+
+
+def test_messages_in_order_timers_and_coroutines(ctx):
+    a = rclpy.create_node("lean_a", context=ctx)
+    b = rclpy.create_node("lean_b", context=ctx)
+    got: list[int] = []
+    infos: list[int] = []
+    b.create_subscription(Int32, "/lean/n", lambda m: got.append(m.data), QOS)
+    b.create_subscription(Int32, "/lean/n", lambda m, info: infos.append(info["publication_sequence_number"]), QOS)
+    pub = a.create_publisher(Int32, "/lean/n", QOS)
+    ticks = {"n": 0, "cancelled": 0, "coro": 0}
+
+    def tick():
+        ticks["n"] += 1
+
+    async def coro_tick():
+        ticks["coro"] += 1
+
+    a.create_timer(0.01, tick)
+    a.create_timer(0.01, coro_tick)
+    dead = a.create_timer(0.01, lambda: ticks.__setitem__("cancelled", ticks["cancelled"] + 1))
+    dead.cancel()
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(a)
+    ex.add_node(b)
+    spin_until(ex, lambda: pub.get_subscription_count() == 2)
+    for i in range(40):
+        pub.publish(Int32(data=i))
+    spin_until(ex, lambda: len(got) == 40 and len(infos) == 40 and ticks["n"] >= 5 and ticks["coro"] >= 5)
+    assert got == list(range(40))                       # every message, in order, none twice
+    assert infos == sorted(infos) and len(set(infos)) == 40
+    assert ticks["cancelled"] == 0
+    a.destroy_node()
+    b.destroy_node()
+
+
+def test_entities_made_in_a_callback_are_served(ctx):
+    node = rclpy.create_node("lean_dyn", context=ctx)
+    pub = node.create_publisher(Int32, "/lean/dyn", QOS)
+    got: list[int] = []
+
+    def first_tick():
+        node.destroy_timer(t0)
+        node.create_subscription(Int32, "/lean/dyn", lambda m: got.append(m.data), QOS)
+
+    t0 = node.create_timer(0.01, first_tick)
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(node)
+    spin_until(ex, lambda: pub.get_subscription_count() == 1)
+    pub.publish(Int32(data=7))
+    spin_until(ex, lambda: got == [7])
+    assert t0 not in node.timers
+    node.destroy_node()
+
+
+def test_parameter_services_answer_another_process_style_client(ctx):
+    from rcl_interfaces.srv import GetParameters
+    server = rclpy.create_node("lean_params", context=ctx)
+    server.declare_parameter("answer", 42)
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(server)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(0.05) for _ in iter(lambda: stop.is_set(), True)])
+    th.start()
+    other = Context()
+    rclpy.init(context=other)
+    try:
+        client_node = rclpy.create_node("lean_param_client", context=other)
+        cli = client_node.create_client(GetParameters, "/lean_params/get_parameters")
+        assert cli.wait_for_service(timeout_sec=10.0)
+        fut = cli.call_async(GetParameters.Request(names=["answer"]))
+        cex = SingleThreadedExecutor(context=other)
+        cex.add_node(client_node)
+        cex.spin_until_future_complete(fut, timeout_sec=10.0)
+        assert fut.done() and fut.result().values[0].integer_value == 42
+        client_node.destroy_node()
+    finally:
+        other.try_shutdown()
+        stop.set()
+        th.join(timeout=5)
+        server.destroy_node()
