@@ -44,14 +44,27 @@ run_exe() {
     return 127
 }
 
+# default_sim_time EXE: the use_sim_time a node of the graph runs with unless told otherwise
+# (same rule as nodes/composed.py).
+default_sim_time() {
+    case "$1" in
+        quadrotor_leader|efd_shape_broadcaster) echo true ;;
+        *) echo false ;;
+    esac
+}
+
 # run_node EXE [--ns NS] [--scenario FILE] [--params-file FILE] [--mode M] [--case C]
 #              [-p name:=value]... [-r from:=to]... [-- more ros args]
 # Starts one node of uav_ugv_formation (ros2 run or the installed executable),
-# turning the options into --ros-args. use_sim_time is on unless -p use_sim_time:=false.
+# turning the options into --ros-args. use_sim_time is on for the leader and the shape
+# broadcaster (their realtime timers tick on the node clock), off for the plant (it owns
+# simulated time) and for formation_controller and torque_controller, which take every
+# time from message stamps (off saves them a /clock callback per step); -p use_sim_time:=...
+# overrides.
 run_node() {
     local exe="$1"
     shift
-    local ros=(--ros-args) sim_time=true
+    local ros=(--ros-args) sim_time=""
     while (($#)); do
         case "$1" in
             --ns) ros+=(-r "__ns:=/${2#/}"); shift 2 ;;
@@ -68,7 +81,7 @@ run_node() {
             *) echo "[uav] unknown option '$1' (see --help)" >&2; return 2 ;;
         esac
     done
-    [[ "$exe" == ugv_plant ]] && sim_time=false   # the plant owns simulated time
+    [[ -z "$sim_time" ]] && sim_time="$(default_sim_time "$exe")"
     ros+=(-p "use_sim_time:=$sim_time")
     UAV_EXEC=1 run_exe uav_ugv_formation "$exe" "${ros[@]}"   # exec: signals reach the node itself
 }

@@ -32,6 +32,7 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from uav_ugv_formation.bag import typestore as ts  # noqa: E402
 from uav_ugv_formation.bag.reader import open_bag  # noqa: E402
 from uav_ugv_formation.bag.recorder import BagWriter  # noqa: E402
+from uav_ugv_formation.core.sim import RobotLog  # noqa: E402
 from uav_ugv_formation.ros import topics as graph  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -151,7 +152,10 @@ def test_metadata_yaml_matches_file(case2):
         md = {m.name: m.metadata for m in r.iter_metadata()}
     st = summ.statistics
     assert meta["message_count"] == st.message_count == sum(t["message_count"] for t in meta["topics_with_message_count"])
-    assert meta["message_count"] == len(res.t) * (3 + 4 * sc.n_robots)
+    phases = res.robots[sc.robot_names[0]][:, RobotLog.COLUMNS.index("phase")]
+    changes = 1 + int(np.count_nonzero(np.diff(phases)))       # /formation/phase: at step 0 and on change
+    assert changes == 2                                          # deployment, then TVF
+    assert meta["message_count"] == len(res.t) * (3 + 4 * sc.n_robots) + changes
     assert meta["starting_time"]["nanoseconds_since_epoch"] == st.message_start_time
     assert meta["duration"]["nanoseconds"] == st.message_end_time - st.message_start_time
     by_topic = {c.topic: (c, st.channel_message_counts[c.id]) for c in summ.channels.values()}
@@ -160,7 +164,7 @@ def test_metadata_yaml_matches_file(case2):
     for t in meta["topics_with_message_count"]:
         tm = t["topic_metadata"]
         ch, n = by_topic[tm["name"]]
-        assert n == t["message_count"] == len(res.t)
+        assert n == t["message_count"] == (changes if tm["name"] == graph.FORMATION_PHASE else len(res.t))
         assert summ.schemas[ch.schema_id].name == tm["type"] and tm["serialization_format"] == "cdr"
         assert ch.metadata["topic_type_hash"] == tm["type_description_hash"]
         desc = json.loads((share[tm["type"]] / (tm["type"].split("/")[-1] + ".json")).read_text())

@@ -93,6 +93,8 @@ def step_messages(sc: Scenario, res: SimulationResult, k: int) -> list[tuple[str
             "u_z": L[11], "reference_position": {"x": L[7], "y": L[8], "z": L[9]}, "reference_yaw": L[10]}),
         (graph.FORMATION_SHAPE, graph.TYPES[graph.FORMATION_SHAPE], _shape_msg(sc, res, k, phase)),
     ]
+    if k == 0 or int(res.robots[sc.robot_names[0]][k - 1, C["phase"]]) != phase:   # published on change
+        out.append((graph.FORMATION_PHASE, graph.TYPES[graph.FORMATION_PHASE], {"data": phase}))
     for j, name in enumerate(sc.robot_names):
         r = res.robots[name][k]
         g = {c: float(r[i]) for c, i in C.items()}

@@ -7,7 +7,8 @@ NODE is ``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster``,
 (that robot's controller and, in Case 2, its torque loop), ``robots`` (every
 robot's) or ``all`` (the whole graph). Each node keeps its own name, namespace
 and parameters (as separate processes would have: ``-p`` values go to every
-node, ``use_sim_time`` is on for all but the plant), so topics, QoS and results
+node, ``use_sim_time`` as in ``scripts/_common.sh``: on for the leader and the
+broadcaster), so topics, QoS and results
 are those of the one-process-per-node graph; only the process boundary goes.
 This is the ROS 2 composition pattern, for large N on few cores.
 """
@@ -24,6 +25,9 @@ from ..ros.node_base import GraphNode, run_many
 
 SINGLE = ("ugv_plant", "quadrotor_leader", "efd_shape_broadcaster")
 PER_ROBOT = ("formation_controller", "torque_controller")
+# Nodes whose clock matters (realtime timers on the node clock) run with use_sim_time;
+# the plant owns simulated time, and the per-robot nodes take every time from stamps.
+SIM_TIME = ("quadrotor_leader", "efd_shape_broadcaster")
 
 
 def _classes() -> dict[str, type]:
@@ -74,7 +78,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     factories: list[Callable[[], GraphNode]] = []
     for kind, robot in expand(args.nodes, list(sc.robot_names), sc.case):
         ros = ["--ros-args", "-p", f"scenario:={args.scenario}", "-p", f"case:={sc.case}", "-p", f"mode:={args.mode}",
-               "-p", f"use_sim_time:={'false' if kind == 'ugv_plant' else 'true'}"]
+               "-p", f"use_sim_time:={'true' if kind in SIM_TIME else 'false'}"]
         for p in args.params:
             ros += ["-p", p]
         if robot:

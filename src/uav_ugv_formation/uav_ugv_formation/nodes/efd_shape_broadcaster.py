@@ -1,8 +1,10 @@
 """Node ``efd_shape_broadcaster``: the desired shape on ``/formation/shape``, and the task switch.
 
-Each control step it publishes the EFD vectors (3) with their first two time
+Each control step it publishes on ``/formation/shape`` the EFD vectors (3) with their first two time
 derivatives, the IPF terms (5) of the deployment curve, the phase, the Task-2
-time and, from the switch on, each robot's δ_j (Fig. 8). The logic is
+time and, from the switch on, each robot's δ_j (Fig. 8); on ``/formation/phase`` (latched) it publishes the phase
+when it changes, for the nodes that only need to know when the run ends (the
+plant, the torque loops), so they need not take the whole shape each step. The logic is
 :class:`core.formation.ShapeBroadcasterCore`: the switch is decided from every
 robot's odometry of the same step (see that docstring for why not from the
 tracking states, which it still watches for the run summary).
@@ -29,6 +31,7 @@ from typing import Optional
 
 import numpy as np
 from nav_msgs.msg import Odometry
+from std_msgs.msg import UInt8
 from rclpy.clock import Clock, ClockType
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
@@ -39,7 +42,7 @@ from ..core.sim import run_summary
 from ..ros import topics
 from ..ros.convert import StepClock, shape_msg, time_msg
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS
 from ..ros.sync import StepInbox
 
 LEADER = "leader"
@@ -69,6 +72,8 @@ class ShapeBroadcaster(GraphNode):
         self.errors: dict[str, dict[int, tuple[float, float]]] = {n: {} for n in self.names}
         self.done_at: Optional[float] = None
         self.pub = self.create_publisher(FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS)
+        self.phase_pub = self.create_publisher(UInt8, topics.FORMATION_PHASE, PHASE_QOS)
+        self.phase_sent: Optional[int] = None
         for n in self.names:
             self.create_subscription(Odometry, topics.robot_topic(n, topics.ODOM),
                                      lambda m, n=n: self.on_odom(n, m), CONTROL_QOS)
@@ -141,6 +146,9 @@ class ShapeBroadcaster(GraphNode):
         msg = shape_msg(time_msg(stamp_ns_), self.frame, sample, self.ipf_terms, self.core.ipf.degree,
                         self.core.ipf.max_curve_distance, self.names)
         self.pub.publish(msg)
+        if sample.phase != self.phase_sent:
+            self.phase_pub.publish(UInt8(data=int(sample.phase)))
+            self.phase_sent = int(sample.phase)
         if sample.phase == PHASE_DONE and self.done_at is None:
             self.done_at = time.monotonic()
         return msg

@@ -6,8 +6,10 @@ It hovers during Task 1 and follows the scenario's reference (Table 1 made
 continuous, :mod:`core.leader_reference`) in Task-2 time, which it reads from
 ``/formation/shape``: after the shape of step k it advances to step k+1
 tracking ``task_time_k + dt`` (0 in Task 1), exactly as the batch simulator.
-State k+1 is published as soon as it is computed; the state of step k is
-re-published when ``/clock`` (re)announces step k. With ``model: virtual`` the
+State k+1 is published as soon as it is computed; when ``/clock`` announces
+step k the state of step k is published if it has not been yet (step 0), or
+re-published if that was ``resend_s`` (0.25 s, wall) ago or more (the plant is
+resending step k for a node that missed it), not on every step. With ``model: virtual`` the
 state is the reference (Sec. 7.2). If shapes of several steps were missed
 (the process was paused), it catches up one dt at a time.
 
@@ -26,6 +28,7 @@ not step-for-step deterministic.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -44,7 +47,11 @@ class QuadrotorLeaderNode(GraphNode):
         super().__init__("quadrotor_leader", **kwargs)
         self.declare_parameter("frame_id", "map")
         self.declare_parameter("remark_6_2", False)
+        self.declare_parameter("resend_s", 0.25)
         self.frame = str(self.get_parameter("frame_id").value)
+        self.resend_ns = int(float(self.get_parameter("resend_s").value) * 1e9)
+        self.sent_k = -1                # step of the last published state, and when (steady ns)
+        self.sent_at = 0
         sc = self.sc
         self.clock = StepClock(sc.dt)
         self.leader = leader_from_config(sc.leader, sc.dt)
@@ -65,6 +72,7 @@ class QuadrotorLeaderNode(GraphNode):
 
     def publish_state(self) -> None:
         self.pub.publish(leader_msg(self.clock.stamp(self.k), self.frame, self.leader.state))
+        self.sent_k, self.sent_at = self.k, time.monotonic_ns()
 
     def feedback(self):
         if not self.feedback_on or not self.errors:
@@ -77,7 +85,8 @@ class QuadrotorLeaderNode(GraphNode):
         self.errors[msg.robot_name] = (c * msg.e_x - s * msg.e_y, s * msg.e_x + c * msg.e_y)
 
     def on_clock(self, msg: ClockMsg) -> None:
-        if self.mode == "lockstep" and self.clock.step_of(msg.clock) == self.k:
+        if self.mode == "lockstep" and self.clock.step_of(msg.clock) == self.k and \
+                (self.sent_k != self.k or time.monotonic_ns() - self.sent_at >= self.resend_ns):
             self.publish_state()
 
     def on_realtime_tick(self) -> None:

@@ -8,7 +8,8 @@ built from the leader's state. Publishes ``wheel_torques``. Case 1 runs
 without it (the plant applies its velocity servo to ``cmd_vel``).
 
 Lockstep: the torques of step k once ``cmd_vel`` and ``odom`` of step k are in;
-realtime: on every command, with the latest odometry. Exits on PHASE_DONE.
+realtime: on every command, with the latest odometry. Exits when
+``/formation/phase`` says PHASE_DONE.
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ from typing import Optional
 import numpy as np
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
-from uav_ugv_msgs.msg import FormationShape, WheelTorques
+from std_msgs.msg import UInt8
+from uav_ugv_msgs.msg import WheelTorques
 
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE
@@ -26,7 +28,7 @@ from ..core.torque import RobustTorqueController
 from ..ros import topics
 from ..ros.convert import StepClock, odometry_state, robot_from_namespace, wheel_torques_msg
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS
 from ..ros.sync import StepInbox
 
 CMD, ODOM = "cmd", "odom"
@@ -49,10 +51,10 @@ class TorqueControllerNode(GraphNode):
         self.pub = self.create_publisher(WheelTorques, topics.WHEEL_TORQUES, CONTROL_QOS)
         self.create_subscription(TwistStamped, topics.CMD_VEL, self.on_cmd, CONTROL_QOS)
         self.create_subscription(Odometry, topics.ODOM, self.on_odom, CONTROL_QOS)
-        self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
+        self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
 
-    def on_shape(self, msg: FormationShape) -> None:
-        if msg.phase == PHASE_DONE:
+    def on_phase(self, msg: UInt8) -> None:
+        if msg.data == PHASE_DONE:
             self.request_exit(0)
 
     def on_odom(self, msg: Odometry) -> None:

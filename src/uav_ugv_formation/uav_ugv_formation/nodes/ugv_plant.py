@@ -14,7 +14,7 @@ Modes (parameter ``mode``):
   it logs which robots are late and steps with their last command.
 * ``realtime``: steps on a wall-clock timer at dt with the latest commands.
 
-The run ends when ``/formation/shape`` reports PHASE_DONE; the node then
+The run ends when ``/formation/phase`` reports PHASE_DONE; the node then
 logs its step count and wall time and exits 0. Parameters: ``scenario``,
 ``case``, ``mode``, ``step_timeout_s`` (5.0), ``resend_s`` (0.5),
 ``progress_every_s`` (2.0 simulated seconds between progress lines),
@@ -34,16 +34,16 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import String
+from std_msgs.msg import String, UInt8
 from rosgraph_msgs.msg import Clock as ClockMsg
-from uav_ugv_msgs.msg import FormationShape, WheelTorques
+from uav_ugv_msgs.msg import WheelTorques
 
 from ..core.formation import PHASE_DONE
 from ..core.sim import friction_models, make_plant, velocity_loops
 from ..ros import topics
 from ..ros.convert import StepClock, odometry
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CLOCK_QOS, CONTROL_QOS
+from ..ros.qos import CLOCK_QOS, CONTROL_QOS, PHASE_QOS
 
 
 class UgvPlant(GraphNode):
@@ -75,7 +75,7 @@ class UgvPlant(GraphNode):
             else:
                 self.create_subscription(TwistStamped, topics.robot_topic(n, topics.CMD_VEL),
                                          lambda m, j=j: self.on_cmd_vel(j, m), CONTROL_QOS)
-        self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
+        self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
         self.k = 0
         self.done = False
         self.wall0 = time.monotonic()
@@ -131,9 +131,9 @@ class UgvPlant(GraphNode):
     # ------------------------------------------------------------------ I/O
     def publish_step(self) -> None:
         stamp = self.clock.stamp(self.k)
-        self.clock_pub.publish(ClockMsg(clock=stamp))
-        for j, (n, pub) in enumerate(zip(self.names, self.odom_pubs)):
+        for j, (n, pub) in enumerate(zip(self.names, self.odom_pubs)):   # odometry first: it starts the loop
             pub.publish(odometry(stamp, n, self.plant.state[j], self.sc.ugv.d))
+        self.clock_pub.publish(ClockMsg(clock=stamp))
         self.last_sent = time.monotonic()
         t = self.clock.t(self.k)
         if t >= self.next_progress:
@@ -159,9 +159,9 @@ class UgvPlant(GraphNode):
     def on_cmd_vel(self, j: int, msg: TwistStamped) -> None:
         self._command(j, self.clock.step_of(msg.header.stamp), np.array([msg.twist.linear.x, msg.twist.angular.z]))
 
-    def on_shape(self, msg: FormationShape) -> None:
-        self.phase = int(msg.phase)
-        if msg.phase == PHASE_DONE and not self.done:
+    def on_phase(self, msg: UInt8) -> None:
+        self.phase = int(msg.data)
+        if msg.data == PHASE_DONE and not self.done:
             self.done = True
             wall = time.monotonic() - self.wall0
             t = self.clock.t(self.k)

@@ -9,6 +9,7 @@ from __future__ import annotations
 CLOCK = "/clock"                          # rosgraph_msgs/msg/Clock (ugv_plant)
 LEADER_STATE = "/leader/state"            # uav_ugv_msgs/msg/LeaderState (quadrotor_leader)
 FORMATION_SHAPE = "/formation/shape"      # uav_ugv_msgs/msg/FormationShape (efd_shape_broadcaster)
+FORMATION_PHASE = "/formation/phase"      # std_msgs/msg/UInt8, FormationShape.PHASE_* on change, latched (efd_shape_broadcaster)
 
 # relative names, resolved in the robot namespace
 ODOM = "odom"                             # nav_msgs/msg/Odometry (ugv_plant or robotino_bridge rest backend)
@@ -22,6 +23,7 @@ TYPES = {
     CLOCK: "rosgraph_msgs/msg/Clock",
     LEADER_STATE: "uav_ugv_msgs/msg/LeaderState",
     FORMATION_SHAPE: "uav_ugv_msgs/msg/FormationShape",
+    FORMATION_PHASE: "std_msgs/msg/UInt8",
     ODOM: "nav_msgs/msg/Odometry",
     CMD_VEL: "geometry_msgs/msg/TwistStamped",
     TRACKING: "uav_ugv_msgs/msg/TrackingState",
@@ -38,7 +40,8 @@ def robot_topic(robot: str, name: str) -> str:
 
 def graph_topics(robots: list[str]) -> dict[str, str]:
     """Every topic of a simulated run and its type (what the recorder records)."""
-    out = {CLOCK: TYPES[CLOCK], LEADER_STATE: TYPES[LEADER_STATE], FORMATION_SHAPE: TYPES[FORMATION_SHAPE]}
+    out = {CLOCK: TYPES[CLOCK], LEADER_STATE: TYPES[LEADER_STATE], FORMATION_SHAPE: TYPES[FORMATION_SHAPE],
+           FORMATION_PHASE: TYPES[FORMATION_PHASE]}
     for r in robots:
         for rel in (ODOM, CMD_VEL, TRACKING, WHEEL_TORQUES):
             out[robot_topic(r, rel)] = TYPES[rel]
