@@ -176,7 +176,8 @@ class FormationControllerCore:
         else:
             v_c, w_c = control_law(e, ref, gains, xi)
         definite, residual = lyapunov_rate_terms(e, ref, w_c, gains, sc.ugv.d, xi)
-        return ControlOutput(v_c, w_c, ref, e, float(ipf.value(q[:2])), curve_distance(ipf, q[:2]),
+        h, grad = ipf.value_and_gradient(q[:2])
+        return ControlOutput(v_c, w_c, ref, e, h, abs(h) / max(math.hypot(grad[0], grad[1]), 1e-300),
                              lyapunov(e, gains), definite, residual, delta, leader is None)
 
     def advance(self, dt: float) -> None:

@@ -54,8 +54,19 @@ class IPF:
     _ej: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_ei", np.array([e[0] for e in self.exponents]))
-        object.__setattr__(self, "_ej", np.array([e[1] for e in self.exponents]))
+        ei = np.array([e[0] for e in self.exponents])
+        ej = np.array([e[1] for e in self.exponents])
+        c = np.asarray(self.coeffs, dtype=float)
+        object.__setattr__(self, "_ei", ei)
+        object.__setattr__(self, "_ej", ej)
+        # single-point fast path (value_and_gradient): d/du of u^i is i u^(i-1)
+        object.__setattr__(self, "_ar", np.arange(self.degree + 1, dtype=float))
+        object.__setattr__(self, "_eim1", np.maximum(ei - 1, 0))
+        object.__setattr__(self, "_ejm1", np.maximum(ej - 1, 0))
+        object.__setattr__(self, "_cdi", c * ei / self.scale)
+        object.__setattr__(self, "_cdj", c * ej / self.scale)
+        object.__setattr__(self, "_cx", float(self.center[0]))
+        object.__setattr__(self, "_cy", float(self.center[1]))
 
     def _uv(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = np.asarray(xy, dtype=float)
@@ -88,10 +99,19 @@ class IPF:
         return g[0] if np.ndim(xy) == 1 else g
 
     def value_and_gradient(self, xy: np.ndarray) -> tuple[float, np.ndarray]:
-        return float(self.value(xy)), self.gradient(xy)
+        """H and ∇H at one point (2,), sharing the monomials (the controllers' per-step call)."""
+        u = (float(xy[0]) - self._cx) / self.scale
+        v = (float(xy[1]) - self._cy) / self.scale
+        pu, pv = u ** self._ar, v ** self._ar
+        mu, mv = pu[self._ei], pv[self._ej]
+        h = float(self.coeffs @ (mu * mv))
+        return h, np.array([self._cdi @ (pu[self._eim1] * mv), self._cdj @ (mu * pv[self._ejm1])])
 
     def distance(self, xy: np.ndarray) -> np.ndarray | float:
         """First-order distance estimate |H| / |∇H| (metres)."""
+        if np.ndim(xy) == 1:
+            h1, g1 = self.value_and_gradient(xy)
+            return abs(h1) / max(math.hypot(g1[0], g1[1]), 1e-300)
         h = self.value(xy)
         g = np.linalg.norm(self.gradient(xy), axis=-1)
         return np.abs(h) / np.maximum(g, 1e-300)

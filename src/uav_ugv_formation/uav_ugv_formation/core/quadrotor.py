@@ -279,25 +279,30 @@ def thrust_direction(euler: np.ndarray) -> tuple[float, float, float]:
 
 def state_derivative(s: np.ndarray, inputs: np.ndarray, omega_r: float,
                      p: QuadrotorParams) -> np.ndarray:
-    """d/dt of s = [x y z, xd yd zd, phi theta psi, phid thetad psid] by (8)-(9)."""
-    u_z, u_phi, u_theta, u_psi = inputs
-    ux, uy, uzz = thrust_direction(s[6:9])
-    phid, thetad, psid = s[9:12]
-    out = np.empty(12)
-    out[0:3] = s[3:6]
-    out[3] = ux * u_z / p.mass
-    out[4] = uy * u_z / p.mass
-    out[5] = -p.g + uzz * u_z / p.mass
-    out[6:9] = s[9:12]
-    out[9] = thetad * psid * (p.Iy - p.Iz) / p.Ix - p.Jr * thetad * omega_r / p.Ix + u_phi / p.Ix
-    out[10] = phid * psid * (p.Iz - p.Ix) / p.Iy + p.Jr * phid * omega_r / p.Iy + u_theta / p.Iy
-    out[11] = phid * thetad * (p.Ix - p.Iy) / p.Iz + u_psi / p.Iz
-    return out
+    """d/dt of s = [x y z, xd yd zd, phi theta psi, phid thetad psid] by (8)-(9).
+
+    Scalar maths on Python floats (the same IEEE doubles as numpy's, ~10x less
+    overhead for a 12-vector).
+    """
+    x = s.tolist()
+    u_z, u_phi, u_theta, u_psi = inputs.tolist() if isinstance(inputs, np.ndarray) else inputs
+    ux, uy, uzz = thrust_direction((x[6], x[7], x[8]))
+    phid, thetad, psid = x[9], x[10], x[11]
+    return np.array([
+        x[3], x[4], x[5],
+        ux * u_z / p.mass,
+        uy * u_z / p.mass,
+        -p.g + uzz * u_z / p.mass,
+        phid, thetad, psid,
+        thetad * psid * (p.Iy - p.Iz) / p.Ix - p.Jr * thetad * omega_r / p.Ix + u_phi / p.Ix,
+        phid * psid * (p.Iz - p.Ix) / p.Iy + p.Jr * phid * omega_r / p.Iy + u_theta / p.Iy,
+        phid * thetad * (p.Ix - p.Iy) / p.Iz + u_psi / p.Iz])
 
 
-def rk4_step(s: np.ndarray, inputs: np.ndarray, p: QuadrotorParams, h: float) -> np.ndarray:
-    """One RK4 step of length h with constant (ZOH) inputs."""
-    om = rotor_speed_mix(inputs, p)
+def rk4_step(s: np.ndarray, inputs: np.ndarray, p: QuadrotorParams, h: float,
+             om: float | None = None) -> np.ndarray:
+    """One RK4 step of length h with constant (ZOH) inputs (om: their rotor-speed mix, if known)."""
+    om = rotor_speed_mix(inputs, p) if om is None else om
     k1 = state_derivative(s, inputs, om, p)
     k2 = state_derivative(s + 0.5 * h * k1, inputs, om, p)
     k3 = state_derivative(s + 0.5 * h * k2, inputs, om, p)
@@ -403,8 +408,9 @@ class QuadrotorLeader:
         ref = self.reference.sample(max(float(t_task), 0.0))
         self._inputs = self.control(ref, formation_feedback)
         h = self.dt / self.substeps
+        om = rotor_speed_mix(self._inputs, self.params)     # inputs are held over the sub-steps
         for _ in range(self.substeps):
-            self._s = rk4_step(self._s, self._inputs, self.params, h)
+            self._s = rk4_step(self._s, self._inputs, self.params, h, om)
         self._ref = ref
         return self.state
 

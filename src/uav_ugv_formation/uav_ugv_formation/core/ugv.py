@@ -104,6 +104,8 @@ class UGVPlant:
         self._fv = np.array([e.friction_v for e in self.effects])
         self._fw = np.array([e.friction_w for e in self.effects])
         self._dist = np.array([1.0 if e.disturbance else 0.0 for e in self.effects])
+        self._kv = self._delta * self._fv                 # friction F̄ = (k_v v, k_w w)
+        self._kw = (1.0 - self._delta) * self._fw
 
     @property
     def n(self) -> int:
@@ -116,27 +118,49 @@ class UGVPlant:
             0.7 * np.exp(-0.5 * t) + 0.3 * dl * np.cos(2.0 * t),
             0.3 * np.exp(-0.3 * dl * t) + 0.12 * np.sin(3.0 * t)])
 
+    def disturbances(self, times: np.ndarray) -> np.ndarray:
+        """τ̄_d at several times for all robots, (len(times), N, 2) (one vectorised evaluation)."""
+        t = np.asarray(times, dtype=float)[:, None]
+        dl = self._delta[None, :]
+        out = np.empty((t.shape[0], self.n, 2))
+        out[:, :, 0] = 0.7 * np.exp(-0.5 * t) + 0.3 * dl * np.cos(2.0 * t)
+        out[:, :, 1] = 0.3 * np.exp(-0.3 * dl * t) + 0.12 * np.sin(3.0 * t)
+        return out * self._dist[None, :, None]
+
     def friction(self, v: np.ndarray, w: np.ndarray) -> np.ndarray:
         return np.column_stack([self._delta * self._fv * v, (1.0 - self._delta) * self._fw * w])
 
-    def derivatives(self, state: np.ndarray, force: np.ndarray, t: float) -> np.ndarray:
-        """ṡ for all robots given generalised force B̄τ (N, 2)."""
+    def derivatives(self, state: np.ndarray, force: np.ndarray, t: float,
+                    tau_d: np.ndarray | None = None) -> np.ndarray:
+        """ṡ for all robots given generalised force B̄τ (N, 2) (and τ̄_d(t) if already known)."""
         v, w = state[:, 3], state[:, 4]
-        coriolis = np.column_stack([-self._mcd * w * w, self._mcd * v * w])   # V̄_m v
-        acc = (force - coriolis - self.friction(v, w) - self.disturbance(t)) / self._M
-        return np.column_stack([kinematics(state[:, :3], v, w, self._d), acc])
+        c, s = np.cos(state[:, 2]), np.sin(state[:, 2])
+        dw = self._d * w
+        td = self.disturbance(t) if tau_d is None else tau_d
+        out = np.empty_like(state)
+        out[:, 0] = v * c - dw * s                       # (11)
+        out[:, 1] = v * s + dw * c
+        out[:, 2] = w
+        # (12): M̄ v̇ = B̄τ − V̄_m v − F̄ − τ̄_d, V̄_m v = (−m_c d w², m_c d v w)
+        out[:, 3] = (force[:, 0] + self._mcd * w * w - self._kv * v - td[:, 0]) / self._M[:, 0]
+        out[:, 4] = (force[:, 1] - self._mcd * v * w - self._kw * w - td[:, 1]) / self._M[:, 1]
+        return out
 
     def step(self, tau: np.ndarray, dt: float, substeps: int = 4) -> np.ndarray:
-        """Advance dt with wheel torques τ = (τ_R, τ_L) per robot held constant."""
+        """Advance dt with wheel torques τ = (τ_R, τ_L) per robot held constant (RK4 sub-steps)."""
         force = np.einsum("nij,nj->ni", self._B, np.asarray(tau, dtype=float).reshape(self.n, 2))
         h = dt / substeps
         s, t = self.state, self.t
+        times = []                                          # RK4 stage times: start, midpoint, end
         for _ in range(substeps):
-            k1 = self.derivatives(s, force, t)
-            k2 = self.derivatives(s + 0.5 * h * k1, force, t + 0.5 * h)
-            k3 = self.derivatives(s + 0.5 * h * k2, force, t + 0.5 * h)
-            k4 = self.derivatives(s + h * k3, force, t + h)
-            s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            times += [t, t + 0.5 * h, t + h]
             t += h
+        td = self.disturbances(np.array(times))             # τ̄_d for every stage at once
+        for i in range(substeps):
+            k1 = self.derivatives(s, force, 0.0, td[3 * i])
+            k2 = self.derivatives(s + 0.5 * h * k1, force, 0.0, td[3 * i + 1])
+            k3 = self.derivatives(s + 0.5 * h * k2, force, 0.0, td[3 * i + 1])
+            k4 = self.derivatives(s + h * k3, force, 0.0, td[3 * i + 2])
+            s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self.state, self.t = s, self.t + dt
         return s

@@ -6,6 +6,7 @@ without accumulating floating-point time.
 """
 from __future__ import annotations
 
+import array
 import math
 from typing import Optional, Sequence
 
@@ -157,8 +158,15 @@ def shape_msg(stamp: Time, frame: str, s: ShapeSample, ipf_terms: Sequence[tuple
     return msg
 
 
+def _floats(seq) -> np.ndarray:
+    """A float64 sequence field (array.array('d') when deserialised) as a new numpy array."""
+    if isinstance(seq, array.array) and seq.typecode == "d":
+        return np.frombuffer(seq, dtype=float).copy()
+    return np.array(seq, dtype=float)
+
+
 def shape_sample(msg: FormationShape) -> ShapeSample:
-    vectors = tuple(tuple(np.array(getattr(msg, letter + suffix), dtype=float) for letter in "abcd")
+    vectors = tuple(tuple(_floats(getattr(msg, letter + suffix)) for letter in "abcd")
                     for suffix in ("", "_dot", "_ddot"))
     return ShapeSample(int(msg.phase), float(msg.task_time), np.array([msg.a0, msg.c0]), float(msg.psi),
                        vectors, tuple(float(d) for d in msg.delta))  # type: ignore[arg-type]
