@@ -1,7 +1,7 @@
 """Speed-and-scale benchmark of the node graph (issue 6): prints tables, writes bench/results/perf.json.
 
     source .venv/bin/activate && source install/setup.bash
-    python bench/perf.py [--parts rtf,latency,batch,core,floor] [--sizes 3,6,12,20]
+    python bench/perf.py [--parts platform,rtf,latency,batch,core,floor] [--sizes 3,6,12,20]
                          [--record both|on|off] [--compose none,robot,all] [--latency-tvf-s 45] [--ring-hops 2,4,5]
                          [--domain 190] [--out bench/results/perf.json]
 
@@ -10,6 +10,9 @@ ugv1..ugvN on a ring of radius 14 m around the hover point (10, 20), headings
 drawn from a fixed seed, deployment.tolerance_m 0.5, tvf.duration_s 5 (the
 latency part: N = 3 and tvf.duration_s 45), compare_with none. Parts:
 
+* platform: the machine alone, no ROS: lateness of a plain Python loop
+  sleeping to 20 ms ticks, and the time a busy loop does not run (gaps in
+  back-to-back clock reads): the floor under any realtime latency figure.
 * rtf: lockstep real-time factor of the full graph (scripts/run_scenario.sh
   --quiet, with and without recording), from the plant's "done:" log line;
   processes, CPU (getrusage(RUSAGE_CHILDREN) of the wrapper, plus per process
@@ -613,6 +616,48 @@ def part_floor(hops_list: list[int], tmp: Path, domain: int, count: int) -> dict
     return out
 
 
+# ----------------------------------------------------------------------------- part: platform
+def part_platform(seconds: float, dt: float = 0.02) -> dict:
+    """What the machine itself does to a periodic task, with no ROS and nothing else of ours running.
+
+    ``sleep``: a plain Python loop sleeping to the next multiple of dt: lateness of each
+    wake-up. ``busy``: a loop reading the clock back to back: gaps > 1 ms are time the
+    process did not run (preempted, or the virtual CPU descheduled).
+    """
+    print(f"[perf] platform: {seconds:.0f} s sleep loop at dt = {dt * 1e3:.0f} ms, then {seconds:.0f} s busy loop ...",
+          flush=True)
+    late = []
+    t_next = time.monotonic() + dt
+    for _ in range(int(seconds / dt)):
+        time.sleep(max(0.0, t_next - time.monotonic()))
+        late.append((time.monotonic() - t_next) * 1e3)
+        t_next += dt
+    late_ms = np.array(late)
+    gaps = []
+    t_end = time.monotonic() + seconds
+    last = time.monotonic()
+    while last < t_end:
+        now = time.monotonic()
+        if now - last > 1e-3:
+            gaps.append((now - last) * 1e3)
+        last = now
+    gaps_ms = np.array(gaps or [0.0])
+    out = {"sleep": {"wakeups": len(late_ms), "p50_ms": pct(late_ms, 50), "p99_ms": pct(late_ms, 99),
+                     "max_ms": float(late_ms.max()), "over_5ms": int(np.sum(late_ms > 5)),
+                     "over_10ms": int(np.sum(late_ms > 10))},
+           "busy": {"seconds": seconds, "gaps_over_1ms": len(gaps), "gaps_over_10ms": int(np.sum(gaps_ms > 10)),
+                    "max_gap_ms": float(gaps_ms.max()), "lost_s": float(gaps_ms.sum() / 1e3) if gaps else 0.0,
+                    "lost_pct": float(gaps_ms.sum() / 1e3 / seconds * 100) if gaps else 0.0}}
+    s, b = out["sleep"], out["busy"]
+    print_table(f"Platform: a bare Python loop, no ROS (sleep to the next {dt * 1e3:.0f} ms tick; busy clock reads)",
+                ["loop", "samples", "p50 ms", "p99 ms", "max ms", "> 5 ms", "> 10 ms", "lost"],
+                [["sleep (lateness)", s["wakeups"], f"{s['p50_ms']:.2f}", f"{s['p99_ms']:.2f}", f"{s['max_ms']:.1f}",
+                  s["over_5ms"], s["over_10ms"], ""],
+                 ["busy (gaps > 1 ms)", b["gaps_over_1ms"], "", "", f"{b['max_gap_ms']:.1f}", "",
+                  b["gaps_over_10ms"], f"{b['lost_pct']:.1f} % of {seconds:.0f} s"]])
+    return out
+
+
 def ratios(res: dict) -> dict:
     floor = res.get("floor", {})
     rtf = res.get("rtf", {})
@@ -638,7 +683,8 @@ def ratios(res: dict) -> dict:
 # ----------------------------------------------------------------------------- main
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--parts", default="rtf,latency,batch,core,floor")
+    ap.add_argument("--parts", default="platform,rtf,latency,batch,core,floor")
+    ap.add_argument("--platform-s", type=float, default=30.0, help="platform part: seconds of each loop")
     ap.add_argument("--sizes", default="3,6,12,20")
     ap.add_argument("--record", choices=("both", "on", "off"), default="both",
                     help="rtf part: runs with the recorder, without, or both (default)")
@@ -653,7 +699,7 @@ def main() -> None:
     ap.add_argument("--keep", help="keep scenarios, logs and bags in this directory")
     args = ap.parse_args()
     parts = [p.strip() for p in args.parts.split(",") if p.strip()]
-    unknown = set(parts) - {"rtf", "latency", "batch", "core", "floor"}
+    unknown = set(parts) - {"platform", "rtf", "latency", "batch", "core", "floor"}
     if unknown:
         ap.error(f"unknown parts: {', '.join(sorted(unknown))}")
     sizes = [int(s) for s in args.sizes.split(",")]
@@ -668,6 +714,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="uav_perf_") as tmpdir:
         tmp = Path(args.keep).resolve() if args.keep else Path(tmpdir)
         tmp.mkdir(parents=True, exist_ok=True)
+        if "platform" in parts:
+            res["platform"] = part_platform(args.platform_s)
         if "batch" in parts:
             res["batch"] = part_batch(sizes, tmp)
         if "core" in parts:
