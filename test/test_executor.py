@@ -124,3 +124,40 @@ def test_parameter_services_answer_another_process_style_client(ctx):
         stop.set()
         th.join(timeout=5)
         server.destroy_node()
+
+
+def test_intra_process_bus_same_objects_in_order_without_recursion(ctx):
+    from std_msgs.msg import String
+    from uav_ugv_formation.ros.intra import IntraProcessBus
+    bus = IntraProcessBus()
+    node = rclpy.create_node("lean_intra", namespace="/r1", context=ctx)
+    bus.add_publisher("/r1/ping", Int32)
+    got: list = []
+    chain = {"n": 0}
+
+    def on_ping(m):
+        got.append(m)
+        if chain["n"] < 20000:          # a loop through the bus, deeper than Python's recursion limit
+            chain["n"] += 1
+            bus.publish("/r1/ping", Int32(data=m.data + 1))
+
+    assert bus.defer(node, Int32, "ping", on_ping, QOS, {})              # relative name, resolved in /r1
+    assert bus.defer(node, String, "/elsewhere", lambda m: None, QOS, {})
+    assert not bus.defer(node, Int32, "ping", lambda m, info: None, QOS, {})   # message-info callback: DDS
+    assert bus.resolve() == {"intra": 1, "dds": 1}
+    assert [s.topic_name for s in node.subscriptions] == ["/elsewhere"]
+    first = Int32(data=0)
+    bus.publish("/r1/ping", first)
+    assert got == []                                     # never inside publish()
+    ex = LeanExecutor(context=ctx, intra=bus)
+    ex.add_node(node)
+    while bus.queue:
+        ex.spin_once(timeout_sec=1.0)
+    assert got[0] is first                               # the same object, not a copy
+    assert [m.data for m in got] == list(range(20001))
+    bad = IntraProcessBus()
+    bad.add_publisher("/t", Int32)
+    bad.defer(node, String, "/t", lambda m: None, QOS, {})
+    with pytest.raises(ValueError, match="/t"):
+        bad.resolve()
+    node.destroy_node()

@@ -7,7 +7,9 @@ callback, which was most of the graph's CPU per lockstep step (see
 ``bench/README.md``). :class:`LeanExecutor` keeps one ``rcl`` wait set (sized
 again only when the node set changes), and after each wait serves every ready
 timer, subscription (one message each: more queued ones wake the next wait at
-once), service, client and guard condition, in that order, node by node.
+once), service, client and guard condition, in that order, node by node,
+then the intra-process deliveries queued so far (:mod:`ros.intra`, composed
+processes; while any are queued the wait does not block).
 Waitables (the QoS event handlers rclpy gives every publisher and
 subscription, ~4 per topic end) are waited on only every ``events_period_s``
 (0.25 s): an rcl event stays pending until taken, so none is lost, it is just
@@ -33,16 +35,20 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
+from .intra import IntraProcessBus
 
-_IS_COROUTINE: dict[int, bool] = {}
+
+_IS_COROUTINE: dict[Callable, bool] = {}   # keyed by the callback itself (an id could be reused)
 
 
 def _call(callback: Callable, *args) -> Any:
     """Call a callback; drive a coroutine callback to its end."""
-    key = id(callback)
-    coro = _IS_COROUTINE.get(key)
-    if coro is None:
-        coro = _IS_COROUTINE[key] = inspect.iscoroutinefunction(callback)
+    try:
+        coro = _IS_COROUTINE.get(callback)
+        if coro is None:
+            coro = _IS_COROUTINE[callback] = inspect.iscoroutinefunction(callback)
+    except TypeError:                           # an unhashable callable
+        coro = inspect.iscoroutinefunction(callback)
     if coro:
         return _drive(callback(*args))
     return callback(*args)
@@ -59,8 +65,10 @@ def _drive(coro) -> Any:
 class LeanExecutor:
     """Single-threaded executor that serves every ready entity per wait (see module doc)."""
 
-    def __init__(self, context: Optional[rclpy.context.Context] = None, events_period_s: float = 0.25) -> None:
+    def __init__(self, context: Optional[rclpy.context.Context] = None, events_period_s: float = 0.25,
+                 intra: Optional[IntraProcessBus] = None) -> None:
         self._context = context or rclpy.get_default_context()
+        self._intra = intra
         self._nodes: list[Node] = []
         self._wait_sets: dict[tuple, Any] = {}     # by entity counts: with and without events
         self._events_period = events_period_s
@@ -118,6 +126,8 @@ class LeanExecutor:
             ws.add_guard_condition(g.handle)
         for w in waitables:
             w.add_to_wait_set(ws)
+        if self._intra is not None and self._intra.queue:
+            timeout_sec = 0.0                     # intra-process deliveries are waiting
         ws.wait(-1 if timeout_sec is None else int(timeout_sec * 1e9))
         if not self._context.ok():
             return 0
@@ -170,6 +180,8 @@ class LeanExecutor:
             if w.is_ready(ws):
                 _drive(w.execute(w.take_data()))
                 served += 1
+        if self._intra is not None:
+            served += self._intra.drain()
         return served
 
     @staticmethod

@@ -22,6 +22,7 @@ from rclpy.node import Node
 
 from ..core.errors import ScenarioError
 from ..core.scenario import Scenario, load_scenario
+from . import intra
 from .executor import LeanExecutor
 
 
@@ -57,13 +58,30 @@ class GraphNode(Node):
             return pub
         name = pub.topic_name
         publish = pub.publish
+        bus = intra.active()
+        if bus is None:
+            def counted(msg):
+                publish(msg)
+                self.published[name] += 1
+        else:                       # composed process: local subscribers by the bus, DDS for the others
+            bus.add_publisher(name, msg_type)
+            remote = pub.get_subscription_count
 
-        def counted(msg):
-            publish(msg)
-            self.published[name] += 1
+            def counted(msg):
+                bus.publish(name, msg)
+                if remote() > 0:
+                    publish(msg)
+                self.published[name] += 1
 
         pub.publish = counted  # type: ignore[method-assign]
         return pub
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        """In a composed process, deferred to ``ros.intra`` (bus or DDS, decided once all nodes exist)."""
+        bus = intra.active()      # rclpy's own (the TimeSource's /clock) included
+        if bus is not None and bus.defer(self, msg_type, topic, callback, qos_profile, kwargs):
+            return None
+        return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
 
     def on_shutdown(self) -> None:
         # Reliable delivery of the last messages (the recorder may lag): wait for every
@@ -83,7 +101,8 @@ def run(factory: Callable[[], GraphNode], argv: Optional[list[str]] = None) -> i
 
 
 def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]] = None) -> int:
-    """Several nodes in one process with one executor (composition).
+    """Several nodes in one process with one executor (composition), messages between
+    them intra-process (:mod:`ros.intra`).
 
     Spins until every node has asked to exit, or SIGINT/SIGTERM; the exit code
     is the largest of the nodes' codes. A bad scenario in any node: exit 2.
@@ -98,6 +117,7 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
     signal.signal(signal.SIGTERM, on_signal)
     nodes: list[GraphNode] = []
     code = 0
+    bus = intra.activate() if len(factories) > 1 else None
     try:
         try:
             for factory in factories:
@@ -105,7 +125,13 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
         except ScenarioError as exc:
             print(f"{sys.argv[0].rsplit('/', 1)[-1]}: bad scenario: {exc}", file=sys.stderr)
             return 2
-        executor = LeanExecutor()
+        finally:
+            intra.deactivate()
+        if bus is not None:
+            routes = bus.resolve()
+            nodes[0].get_logger().info(f"{len(nodes)} nodes in one process: {routes['intra']} subscriptions "
+                                       f"intra-process, {routes['dds']} over DDS")
+        executor = LeanExecutor(intra=bus)
         for node in nodes:
             executor.add_node(node)
         # Everything built so far (modules, scenario, IPF, rclpy entities) lives as long
