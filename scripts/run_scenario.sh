@@ -8,12 +8,12 @@
 # ugv_plant, quadrotor_leader, efd_shape_broadcaster and, per robot, a
 # formation_controller (and a torque_controller in Case 2) in the robot's namespace,
 # each through its scripts/run_<node>.sh (--compose robot: one process per robot for its
-# two nodes; --compose all: every node in one process, see nodes/composed.py; auto, the
-# default: none up to 8 robots, robot above, since Fast DDS with localhost-only discovery
-# did not connect every pair of ~40 processes). The plant
-# starts once every topic has its
-# publisher and the recorder's subscription. Logs go to DIR/logs/, the run summary to
-# DIR/summary.json, published-versus-recorded counts to DIR/counts.json (default DIR:
+# two nodes; --compose all: every node in one process, messages between them
+# intra-process, see nodes/composed.py; auto, the default: none up to 8 robots, all above,
+# since one process per node costs ~1 ms CPU per process per step and Fast DDS with
+# localhost-only discovery did not connect every pair of ~40 processes). The plant
+# starts once every topic has its publisher and the recorder's subscription. Logs go
+# to DIR/logs/, the run summary to DIR/summary.json, published-versus-recorded counts to DIR/counts.json (default DIR:
 # bags/<scenario>_case<C>_<time>/). Progress (simulated time, phase) comes from the
 # plant. Ctrl-C or SIGTERM stops every process (SIGINT, then SIGKILL after 5 s) and
 # the bag is closed; nothing is left running. Exit status: 0 when the run completed
@@ -22,7 +22,7 @@ set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$HERE/_common.sh"
 
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }   # the header comment
 [[ $# -ge 1 ]] || { usage >&2; exit 2; }
 [[ "$1" == -h || "$1" == --help ]] && { usage; exit 0; }
 CONFIG="$(realpath "$1")"; shift
@@ -59,7 +59,7 @@ CASE="${CASE:-$SC_CASE}"
 if [[ "$COMPOSE" == auto ]]; then
     n_robots=$(wc -w <<<"$ROBOTS")
     COMPOSE=none
-    ((n_robots > 8)) && COMPOSE=robot
+    ((n_robots > 8)) && COMPOSE=all
 fi
 OUT="${OUT:-$UAV_ROOT/bags/${NAME}_case${CASE}_$(date +%Y%m%d_%H%M%S)}"
 mkdir -p "$OUT/logs"

@@ -49,6 +49,7 @@ writer thread. On SIGINT/SIGTERM the queue is drained, the bag closed
 """
 from __future__ import annotations
 
+import gc
 import json
 import os
 import queue
@@ -272,7 +273,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     import argparse
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from ..ros.executor import LeanExecutor
     from rclpy.utilities import remove_ros_args
 
     argv = list(sys.argv if argv is None else argv)
@@ -285,10 +288,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     node = None
     try:
         node = _make_node(args)
-        ex = SingleThreadedExecutor()
+        ex = LeanExecutor()            # the nodes' executor: every ready message per wake-up
         ex.add_node(node)
+        gc.collect()
+        gc.freeze()                    # start-up objects out of the cyclic GC (no full-collection stalls)
         try:
-            ex.spin()
+            while rclpy.ok():          # rclpy's SIGINT/SIGTERM handler shuts the context down
+                ex.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     except (ts.UnknownTypeError, FileExistsError, ValueError) as e:
