@@ -366,16 +366,20 @@ def part_rtf(sizes: list[int], records: list[bool], tmp: Path, domain: int, comp
 
 
 # ----------------------------------------------------------------------------- part: latency
-def part_latency(tmp: Path, domain: int, tvf_s: float, record: bool) -> dict:
+def part_latency(tmp: Path, domain: int, tvf_s: float, record: bool, composes: list[str]) -> dict:
+    return {c: _latency(tmp, domain, tvf_s, record, c) for c in composes}
+
+
+def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -> dict:
     config = make_scenario(tmp, 3, tvf_s=tvf_s)
-    out_json = tmp / "latency_probe.json"
-    print(f"[perf] latency: realtime, N = 3, tvf {tvf_s:g} s, {'with' if record else 'without'} recording ...",
-          flush=True)
+    out_json = tmp / f"latency_probe_{compose}.json"
+    print(f"[perf] latency: realtime, N = 3, tvf {tvf_s:g} s, {'with' if record else 'without'} recording, "
+          f"compose {compose} ...", flush=True)
     probe = subprocess.Popen([sys.executable, str(PROBE), "latency", "--robot", "ugv1", "--out", str(out_json)],
                              env=ros_env(domain), stdout=subprocess.PIPE, text=True)
     try:
         probe.stdout.readline()                    # "ready"
-        run = run_graph(config, tmp / "latency_run", domain, record, mode="realtime")
+        run = run_graph(config, tmp / f"latency_run_{compose}", domain, record, mode="realtime", compose=compose)
     finally:
         probe.send_signal(signal.SIGTERM)
         try:
@@ -397,7 +401,7 @@ def part_latency(tmp: Path, domain: int, tvf_s: float, record: bool) -> dict:
     recv = np.array([odom[s] for s in stamps])
     stamp_gaps = int(np.sum(np.diff(stamps) > 1.5 * dt_ns)) if len(stamps) > 1 else 0
     recv_gap_ms = np.diff(recv) / 1e6
-    res = {"n": 3, "dt_s": 0.02, "record": record, "steps_with_both": int(len(lat_ms)), "odom": len(odom),
+    res = {"n": 3, "dt_s": 0.02, "record": record, "compose": compose, "steps_with_both": int(len(lat_ms)), "odom": len(odom),
            "odom_without_torques": int(sum(1 for s in odom if s not in torques)),
            "p50_ms": pct(lat_ms, 50), "p90_ms": pct(lat_ms, 90), "p99_ms": pct(lat_ms, 99),
            "max_ms": float(lat_ms.max()) if len(lat_ms) else float("nan"),
@@ -411,8 +415,8 @@ def part_latency(tmp: Path, domain: int, tvf_s: float, record: bool) -> dict:
                         "over_5ms": int(np.sum(warm > 5.0))},
            "plant_rtf": run.get("rtf"), "cpu_s": run.get("cpu_s"), "run": run}
     w = res["after_5s"]
-    print_table("Realtime mode, N = 3, dt = 20 ms: ugv1 odom -> wheel_torques (receive times in bench/probe.py, "
-                "by stamp)",
+    print_table(f"Realtime mode, N = 3, dt = 20 ms, compose {compose}: ugv1 odom -> wheel_torques (receive times in "
+                "bench/probe.py, by stamp)",
                 ["steps", "p50 ms", "p90 ms", "p99 ms", "max ms", "> dt", "> 5 ms", "no torques",
                  "stamp gaps", "recv gaps > 30 ms", "recv gap max ms", "plant RTF"],
                 [[f"all {res['steps_with_both']}", f"{res['p50_ms']:.2f}", f"{res['p90_ms']:.2f}",
@@ -692,6 +696,7 @@ def main() -> None:
                     help="rtf part: comma list of run_scenario.sh --compose values (none, robot, all)")
     ap.add_argument("--latency-tvf-s", type=float, default=45.0, help="TVF duration of the realtime run [s]")
     ap.add_argument("--latency-record", action="store_true", help="record the realtime run too")
+    ap.add_argument("--latency-compose", default="none,all", help="latency part: comma list of --compose values")
     ap.add_argument("--ring-hops", default="2,4,5")
     ap.add_argument("--round-trips", type=int, default=2000)
     ap.add_argument("--domain", type=int, default=190, help="ROS_DOMAIN_ID base (parts use base .. base+2)")
@@ -726,7 +731,8 @@ def main() -> None:
         if "rtf" in parts:
             res["rtf"] = part_rtf(sizes, records, tmp, args.domain, args.compose.split(","))
         if "latency" in parts:
-            res["latency"] = part_latency(tmp, args.domain + 1, args.latency_tvf_s, args.latency_record)
+            res["latency"] = part_latency(tmp, args.domain + 1, args.latency_tvf_s, args.latency_record,
+                                          args.latency_compose.split(","))
         res["ratio_graph_step_to_floor"] = ratios(res)
     res["bench_wall_s"] = time.perf_counter() - t_start
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
