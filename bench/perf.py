@@ -236,8 +236,7 @@ def run_graph(config: Path, out: Path, domain: int, record: bool, mode: str = "l
               compose: str = "none") -> dict:
     """One scripts/run_scenario.sh run under the monitor."""
     cmd = [str(REPO / "scripts" / "run_scenario.sh"), str(config), "--out", str(out), "--quiet", "--mode", mode]
-    if compose != "none":
-        cmd += ["--compose", compose]
+    cmd += ["--compose", compose]          # explicit: run_scenario's default (auto) composes above 8 robots
     if not record:
         cmd.append("--no-record")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -395,8 +394,16 @@ def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -
     torques: dict[int, int] = {}
     for s, t in data["torques"]:
         torques.setdefault(s, t)                   # first torques of that stamp
-    lat_ms = np.array([(torques[s] - odom[s]) / 1e6 for s in sorted(odom) if s in torques])
-    warm = np.array([(torques[s] - odom[s]) / 1e6 for s in sorted(odom) if s in torques and s >= 5_000_000_000])
+    # Latency from the DDS source timestamps (publishers' write times, one system clock):
+    # what the graph does, whenever the probe itself wakes up.
+    odom_src = {s: t for s, t in data["odom_src"]}
+    torques_src: dict[int, int] = {}
+    for s, t in data["torques_src"]:
+        torques_src.setdefault(s, t)
+    lat_ms = np.array([(torques_src[s] - odom_src[s]) / 1e6 for s in sorted(odom_src) if s in torques_src])
+    warm = np.array([(torques_src[s] - odom_src[s]) / 1e6 for s in sorted(odom_src)
+                     if s in torques_src and s >= 5_000_000_000])
+    lat_recv_ms = np.array([(torques[s] - odom[s]) / 1e6 for s in sorted(odom) if s in torques])
     stamps = np.array(sorted(odom))
     recv = np.array([odom[s] for s in stamps])
     stamp_gaps = int(np.sum(np.diff(stamps) > 1.5 * dt_ns)) if len(stamps) > 1 else 0
@@ -410,13 +417,15 @@ def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -
            "odom_receive_gaps_over_1.5dt": int(np.sum(recv_gap_ms > 30.0)),
            "odom_receive_gap_p99_ms": pct(recv_gap_ms, 99),
            "odom_receive_gap_max_ms": float(recv_gap_ms.max()) if len(recv_gap_ms) else float("nan"),
+           "by_probe_receive_times": {"p50_ms": pct(lat_recv_ms, 50), "p99_ms": pct(lat_recv_ms, 99),
+                                      "max_ms": float(lat_recv_ms.max()) if len(lat_recv_ms) else float("nan")},
            "after_5s": {"steps": int(len(warm)), "p50_ms": pct(warm, 50), "p99_ms": pct(warm, 99),
                         "max_ms": float(warm.max()) if len(warm) else float("nan"), "over_dt": int(np.sum(warm > 20.0)),
                         "over_5ms": int(np.sum(warm > 5.0))},
            "plant_rtf": run.get("rtf"), "cpu_s": run.get("cpu_s"), "run": run}
     w = res["after_5s"]
-    print_table(f"Realtime mode, N = 3, dt = 20 ms, compose {compose}: ugv1 odom -> wheel_torques (receive times in "
-                "bench/probe.py, by stamp)",
+    print_table(f"Realtime mode, N = 3, dt = 20 ms, compose {compose}: ugv1 odom -> wheel_torques (DDS source "
+                "timestamps of the two publishers, matched by header stamp)",
                 ["steps", "p50 ms", "p90 ms", "p99 ms", "max ms", "> dt", "> 5 ms", "no torques",
                  "stamp gaps", "recv gaps > 30 ms", "recv gap max ms", "plant RTF"],
                 [[f"all {res['steps_with_both']}", f"{res['p50_ms']:.2f}", f"{res['p90_ms']:.2f}",
@@ -425,9 +434,11 @@ def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -
                   f"{res['odom_receive_gap_max_ms']:.1f}", f"{run['rtf']:.3f}"],
                  [f"t >= 5 s {w['steps']}", f"{w['p50_ms']:.2f}", "", f"{w['p99_ms']:.2f}", f"{w['max_ms']:.1f}",
                   w["over_dt"], w["over_5ms"], "", "", "", "", ""]])
+    r = res["by_probe_receive_times"]
     print("  > dt: steps whose latency exceeds dt (missed deadline); stamp gaps: odom stamps more than 1.5 dt apart "
-          "(lost steps);\n  recv gaps: odom arrivals more than 1.5 dt apart (late plant ticks); plant RTF < 1: the "
-          "plant's wall-clock timer fell behind")
+          "(lost steps);\n  recv gaps: odom arrivals at the probe more than 1.5 dt apart (late plant ticks); plant "
+          "RTF < 1: the plant's wall-clock timer fell behind;\n  the same latency from the probe's receive times: "
+          f"p50 {r['p50_ms']:.2f} ms, p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.1f} ms")
     return res
 
 

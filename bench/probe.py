@@ -4,10 +4,14 @@
     python bench/probe.py echo --in TOPIC --out TOPIC
     python bench/probe.py ping --out-topic TOPIC --in-topic TOPIC --count 2000 --json FILE [--warmup 200]
 
-``latency``: subscribes ``/<robot>/odom`` and ``/<robot>/wheel_torques`` and records
-the receive time (time.monotonic_ns) of each, keyed by header stamp (in this graph
-the torques of step k carry the stamp of the odometry of step k); on SIGINT/SIGTERM
-it writes {"odom": [[stamp_ns, recv_ns], ...], "torques": [...]} to FILE.
+``latency``: subscribes ``/<robot>/odom`` and ``/<robot>/wheel_torques`` and records,
+keyed by header stamp (in this graph the torques of step k carry the stamp of the
+odometry of step k), the receive time (time.monotonic_ns) and the DDS source
+timestamp (the publisher's write time, system clock, from the message info) of
+each; on SIGINT/SIGTERM it writes {"odom": [[stamp_ns, recv_ns], ...], "torques":
+[...], "odom_src": [[stamp_ns, source_ns], ...], "torques_src": [...]} to FILE.
+Source timestamps give the graph's latency independent of when this probe
+happens to wake up.
 
 ``echo``: re-publishes every Odometry of one topic on another. ``ping``: publishes
 an Odometry (pose.position.x = sequence number), waits until it comes back through
@@ -65,14 +69,23 @@ def latency(args) -> None:
     node = rclpy.create_node("perf_latency_probe")
     odom: list[tuple[int, int]] = []
     torques: list[tuple[int, int]] = []
-    node.create_subscription(Odometry, f"/{args.robot}/odom",
-                             lambda m: odom.append((stamp_ns(m.header.stamp), time.monotonic_ns())), QOS)
-    node.create_subscription(WheelTorques, f"/{args.robot}/wheel_torques",
-                             lambda m: torques.append((stamp_ns(m.header.stamp), time.monotonic_ns())), QOS)
+    odom_src: list[tuple[int, int]] = []
+    torques_src: list[tuple[int, int]] = []
+
+    def recorder(recv: list, src: list):
+        def on_msg(m, info):
+            k = stamp_ns(m.header.stamp)
+            recv.append((k, time.monotonic_ns()))
+            src.append((k, int(info["source_timestamp"])))
+        return on_msg
+
+    node.create_subscription(Odometry, f"/{args.robot}/odom", recorder(odom, odom_src), QOS)
+    node.create_subscription(WheelTorques, f"/{args.robot}/wheel_torques", recorder(torques, torques_src), QOS)
     print("ready", flush=True)
     spin_until_signal(node, stop)
     with open(args.out, "w") as f:
-        json.dump({"robot": args.robot, "odom": odom, "torques": torques}, f)
+        json.dump({"robot": args.robot, "odom": odom, "torques": torques, "odom_src": odom_src,
+                   "torques_src": torques_src}, f)
     node.destroy_node()
 
 

@@ -40,7 +40,7 @@ from ..core.metrics import table2
 from ..core.quadrotor import leader_from_config
 from ..core.sim import run_summary
 from ..ros import topics
-from ..ros.convert import StepClock, shape_msg, time_msg
+from ..ros.convert import StepClock, ipf_term_msgs, shape_msg, time_msg
 from ..ros.node_base import GraphNode, run
 from ..ros.qos import CONTROL_QOS, PHASE_QOS
 from ..ros.sync import StepInbox
@@ -63,7 +63,7 @@ class ShapeBroadcaster(GraphNode):
         self.clock = StepClock(sc.dt)
         l0 = leader_from_config(sc.leader, sc.dt).state       # the hover point, as in the batch simulator
         self.core = ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi))
-        self.ipf_terms = self.core.ipf.terms()
+        self.ipf_terms = ipf_term_msgs(self.core.ipf.terms())     # constant: built once
         self.names = list(sc.robot_names)
         self.inbox: StepInbox[FormationShape] = StepInbox()
         self.leader_last: Optional[LeaderStateMsg] = None

@@ -137,8 +137,14 @@ def leader_planar(msg: LeaderStateMsg) -> LeaderPlanar:
 
 
 # ----------------------------------------------------------------------------- shape
-def shape_msg(stamp: Time, frame: str, s: ShapeSample, ipf_terms: Sequence[tuple[int, int, float]],
+def ipf_term_msgs(terms: Sequence[tuple[int, int, float]]) -> list[IpfTerm]:
+    """IpfTerm messages of (i, j, a_ij): build once per IPF, not per shape message."""
+    return [IpfTerm(i=int(i), j=int(j), a_ij=float(a)) for i, j, a in terms]
+
+
+def shape_msg(stamp: Time, frame: str, s: ShapeSample, ipf_terms: Sequence[IpfTerm] | Sequence[tuple[int, int, float]],
               ipf_degree: int, ipf_quality: float, robot_names: Sequence[str]) -> FormationShape:
+    """FormationShape of a sample; ``ipf_terms`` prebuilt by :func:`ipf_term_msgs` (shared, never modified)."""
     msg = FormationShape()
     msg.header.stamp = stamp
     msg.header.frame_id = frame
@@ -151,7 +157,8 @@ def shape_msg(stamp: Time, frame: str, s: ShapeSample, ipf_terms: Sequence[tuple
         for letter, v in zip("abcd", vecs):
             setattr(msg, letter + suffix, [float(x) for x in v])
     msg.ipf_degree = int(ipf_degree)
-    msg.ipf_terms = [IpfTerm(i=int(i), j=int(j), a_ij=float(a)) for i, j, a in ipf_terms]
+    terms = list(ipf_terms)
+    msg.ipf_terms = terms if not terms or isinstance(terms[0], IpfTerm) else ipf_term_msgs(terms)
     msg.ipf_max_curve_distance = float(ipf_quality)
     msg.robot_names = list(robot_names)
     msg.delta = [float(d) for d in s.deltas]
