@@ -13,11 +13,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 31580000000
-    message_count: 20481
+    message_count: 18963
     path: bag_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 20481
+  message_count: 18963
   relative_file_paths:
   - bag_0.mcap
   ros_distro: jazzy
@@ -25,29 +25,6 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 3101
-    topic_metadata:
-      name: /leader/state
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: uav_ugv_msgs/msg/LeaderState
-      type_description_hash: 
-        RIHS01_80851db257068c6eddf98ce336ae7a7380f38943d947924c7950ab01e3d7264f
   - message_count: 1580
     topic_metadata:
       name: /ugv2/cmd_vel
@@ -96,29 +73,6 @@ rosbag2_bagfile_information:
         RIHS01_38434960d38cea4f87b3adc813375b2760fd6913bb789a006e33dd86e1050af0
   - message_count: 1580
     topic_metadata:
-      name: /formation/shape
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 854775807
-          sec: 9223372036
-        depth: 0
-        durability: volatile
-        history: unknown
-        lifespan:
-          nsec: 854775807
-          sec: 9223372036
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 854775807
-          sec: 9223372036
-        reliability: reliable
-      serialization_format: cdr
-      type: uav_ugv_msgs/msg/FormationShape
-      type_description_hash: 
-        RIHS01_0c7ea1f6dbfb550a2dbd29b936491b75556e27fe7a4dc81d1568d920e2259be0
-  - message_count: 1580
-    topic_metadata:
       name: /clock
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
@@ -140,6 +94,75 @@ rosbag2_bagfile_information:
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
         RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+  - message_count: 1580
+    topic_metadata:
+      name: /leader/state
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: uav_ugv_msgs/msg/LeaderState
+      type_description_hash: 
+        RIHS01_80851db257068c6eddf98ce336ae7a7380f38943d947924c7950ab01e3d7264f
+  - message_count: 1580
+    topic_metadata:
+      name: /formation/shape
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: uav_ugv_msgs/msg/FormationShape
+      type_description_hash: 
+        RIHS01_0c7ea1f6dbfb550a2dbd29b936491b75556e27fe7a4dc81d1568d920e2259be0
+  - message_count: 3
+    topic_metadata:
+      name: /formation/phase
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/UInt8
+      type_description_hash: 
+        RIHS01_6138bd83d8c3569cb80a667db03cfc1629f529fee79d944c39c34e352e72f010
   - message_count: 1580
     topic_metadata:
       name: /ugv1/odom
