@@ -14,12 +14,13 @@ latency part: N = 3 and tvf.duration_s 45), compare_with none. Parts:
   sleeping to 20 ms ticks, and the time a busy loop does not run (gaps in
   back-to-back clock reads): the floor under any realtime latency figure.
 * rtf: lockstep real-time factor of the full graph (scripts/run_scenario.sh
-  --quiet, with and without recording), from the plant's "done:" log line;
+  --quiet --compose C, with and without recording), from the plant's "done:" log line;
   processes, CPU (getrusage(RUSAGE_CHILDREN) of the wrapper, plus per process
   from /proc/<pid>/stat), peak RSS per process (VmHWM) and peak of the summed
   VmRSS (and PSS) of all descendants, polled every 0.2 s.
-* latency: realtime mode, N = 3, dt = 0.02 s: odom -> wheel_torques latency of
-  ugv1 from bench/probe.py (receive times keyed by stamp), missed deadlines.
+* latency: realtime mode, N = 3, dt = 0.02 s, per --latency-compose value:
+  odom -> wheel_torques latency of ugv1 from the DDS source timestamps that
+  bench/probe.py records (keyed by header stamp), missed deadlines.
 * batch: core.sim.simulate steps per second for the same scenarios.
 * core: cost of each node's core call per control step (µs, median over a
   batch-simulator run instrumented call by call), the ros/convert.py

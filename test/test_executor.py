@@ -155,9 +155,29 @@ def test_intra_process_bus_same_objects_in_order_without_recursion(ctx):
         ex.spin_once(timeout_sec=1.0)
     assert got[0] is first                               # the same object, not a copy
     assert [m.data for m in got] == list(range(20001))
+    bus.publish("/r1/ping", Int32(data=-1))
+    bus.remove_node(node)                                # the node left the executor: nothing more for it
+    assert not bus.queue and not bus.has_local_subscribers("/r1/ping")
     bad = IntraProcessBus()
     bad.add_publisher("/t", Int32)
     bad.defer(node, String, "/t", lambda m: None, QOS, {})
     with pytest.raises(ValueError, match="/t"):
         bad.resolve()
+    node.destroy_node()
+
+
+def test_qos_events_are_served(ctx):
+    """QoS event handlers (polled every events_period_s): an incompatible-QoS event reaches its callback."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import DurabilityPolicy
+    node = rclpy.create_node("lean_events", context=ctx)
+    events: list = []
+    node.create_subscription(Int32, "/lean/qos", lambda m: None,
+                             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+                             event_callbacks=SubscriptionEventCallbacks(incompatible_qos=events.append))
+    node.create_publisher(Int32, "/lean/qos", QoSProfile(depth=1, durability=DurabilityPolicy.VOLATILE))
+    ex = LeanExecutor(context=ctx, events_period_s=0.1)
+    ex.add_node(node)
+    spin_until(ex, lambda: len(events) > 0)
+    assert events[0].total_count >= 1
     node.destroy_node()

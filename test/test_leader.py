@@ -285,3 +285,14 @@ def test_bad_leader_config_names_the_key(cfg, key):
     with pytest.raises(ScenarioError) as exc:
         leader_from_config(cfg, DT)
     assert exc.value.key == key
+
+
+def test_start_window_peaks_as_documented(ref):
+    """Start from hover (leader_reference docstring): speed peaks at 16/9 v at t = 2 b_s/3, acceleration at 4.62 v/b_s."""
+    b_s, v = ref.start_blend_s, 5.0
+    ts = np.linspace(0.0, b_s, 6001)
+    speed = np.array([np.linalg.norm(ref.sample(t).velocity[:2]) for t in ts])
+    acc = np.array([np.linalg.norm(ref.sample(t).acceleration[:2]) for t in ts])
+    assert speed.max() == pytest.approx(16.0 / 9.0 * v, rel=1e-6)
+    assert ts[speed.argmax()] == pytest.approx(2.0 * b_s / 3.0, abs=1e-3)
+    assert acc.max() == pytest.approx(4.62 * v / b_s, rel=2e-3)

@@ -63,16 +63,21 @@ made continuous).  With the quintic smoothstep ``s(u) = 10u^3 - 15u^4 + 6u^5``
 b_s = ``start_blend_s`` and b_h = ``hold_blend_s`` default to b.  They exist
 because the start and the stop are the hard windows: the blended reference
 must go from rest to the piece's speed v *and* catch up with the piece (which
-started at t = 0 at speed v) inside the window, which needs a peak
-acceleration of 3.75 v / b_s (18.75 m/s^2 = 1.9 g for Table 1 with b_s = 1 s,
-a tilt of ~1.1 rad), and symmetrically for the stop.  A quadrotor limited to
-0.6 rad of tilt (6.7 m/s^2) cannot follow that, so the Table 1 scenario uses
-b_s = 3 s and b_h = 3 s (6.25 m/s^2 peak; piece 0 is still followed exactly
-on [3, 3.5] s; the stop window is [18.5, 21.5] s); see :data:`TABLE1_CONFIG`.
+started at t = 0 at speed v) inside the window: with u = t/b_s the speed is
+v (u s'(u) + s(u)), peaking at 16/9 v for u = 2/3, and the acceleration peaks
+at 4.62 v / b_s (23 m/s^2 = 2.4 g for Table 1 with b_s = 1 s), and
+symmetrically for the stop.  A quadrotor limited to 0.6 rad of tilt
+(6.7 m/s^2) cannot follow that, so the Table 1 scenario uses b_s = 3 s and
+b_h = 3 s (7.7 m/s^2 peak, so the leader lags its reference briefly, and a peak
+speed of 8.9 m/s at t = 2 s, which the robots' references inherit; piece 0 is
+still followed exactly on [3, 3.5] s; the stop window is [18.5, 21.5] s); see
+:data:`TABLE1_CONFIG`. Keeping Table 1's timing forces the speed peak (20 m
+by t = 4 s from rest); a time-warped start would avoid it but delay every
+later piece.
 The joins keep b = 1 s; there the altitude steps of Table 1 (5 -> 7 -> 6 m)
 need up to 5.77 dz / b^2 = 11.5 m/s^2 vertically, which the leader follows
 only approximately (thrust clipped, ~0.1 m altitude error).  The peak speed of the start
-window is 1.44 v whatever b_s.
+window is 16/9 v whatever b_s (tested).
 
 Outside the windows the reference equals the pieces exactly.  The windows must
 not overlap: with one piece until_0 >= b_s + b_h/2, else until_0 >= b_s + b/2,

@@ -57,7 +57,7 @@ class IntraProcessBus:
 
     def __init__(self) -> None:
         self.publisher_types: dict[str, type] = {}
-        self.subscribers: dict[str, list[Callable]] = {}
+        self.subscribers: dict[str, list[tuple[Node, Callable]]] = {}
         self.deferred: list[_Deferred] = []
         self.queue: deque[tuple[Callable, Any]] = deque()
         self.resolved = False
@@ -88,7 +88,7 @@ class IntraProcessBus:
             if typ is not d.msg_type:
                 raise ValueError(f"topic {d.topic}: published as {typ.__name__}, subscribed as {d.msg_type.__name__} "
                                  f"by {d.node.get_fully_qualified_name()}")
-            self.subscribers.setdefault(d.topic, []).append(d.callback)
+            self.subscribers.setdefault(d.topic, []).append((d.node, d.callback))
             routes["intra"] += 1
         self.deferred.clear()
         self.resolved = True
@@ -96,8 +96,20 @@ class IntraProcessBus:
 
     # ------------------------------------------------------------------ running
     def publish(self, topic: str, msg: Any) -> None:
-        for cb in self.subscribers.get(topic, ()):
+        for _, cb in self.subscribers.get(topic, ()):
             self.queue.append((cb, msg))
+
+    def remove_node(self, node: Node) -> None:
+        """A node that left the executor gets nothing more (queued deliveries to it are dropped)."""
+        gone = set()
+        for topic, subs in list(self.subscribers.items()):
+            for n, cb in subs:
+                if n is node:
+                    gone.add(id(cb))
+            subs[:] = [(n, cb) for n, cb in subs if n is not node]
+            if not subs:
+                del self.subscribers[topic]
+        self.queue = deque((cb, m) for cb, m in self.queue if id(cb) not in gone)
 
     def has_local_subscribers(self, topic: str) -> bool:
         return topic in self.subscribers

@@ -1,9 +1,11 @@
 """Start-up and shutdown shared by every node.
 
 ``run(NodeClass)``: rclpy.init, build the node (a bad scenario prints one line
-naming the key and exits 2), spin a :class:`ros.executor.LeanExecutor` (after ``gc.freeze()`` of
-everything built at start-up) until the node asks to stop or SIGINT/SIGTERM arrives, then destroy cleanly and return the node's
-exit code.
+naming the key and exits 2), spin a :class:`ros.executor.LeanExecutor` (after
+``gc.freeze()`` of everything built at start-up) until the node asks to stop or
+SIGINT/SIGTERM arrives, then destroy cleanly and return the node's exit code.
+``run_many``: the same for several nodes in one process (composition), with
+:mod:`ros.intra` between them.
 """
 from __future__ import annotations
 
@@ -145,6 +147,8 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
                 if node.exit_code is not None and node in executor.get_nodes():
                     node.on_shutdown()
                     executor.remove_node(node)
+                    if bus is not None:
+                        bus.remove_node(node)
         code = max((n.exit_code or 0) for n in nodes)
         for node in executor.get_nodes():
             node.on_shutdown()
