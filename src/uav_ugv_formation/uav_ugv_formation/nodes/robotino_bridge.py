@@ -41,6 +41,7 @@ Safety (all of them bypass the acceleration limit: they stop at once):
 """
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import sys
@@ -56,7 +57,6 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
@@ -66,6 +66,7 @@ from uav_ugv_formation.core.robotino import (
     DEFAULT_CENTER_TO_WHEEL, DEFAULT_GEAR_RATIO, DEFAULT_WHEEL_ANGLES_DEG, DEFAULT_WHEEL_RADIUS,
     RobotinoGeometry, rad_s_to_motor_rpm, saturate_unicycle, unicycle_to_wheel_speeds)
 from uav_ugv_formation.ros import topics
+from uav_ugv_formation.ros.executor import LeanExecutor
 from uav_ugv_formation.ros.robotino_rest import MIN_SEND_RATE_HZ, OdometryReading, RobotinoRestDriver
 
 NODE_NAME = "robotino_bridge"
@@ -405,8 +406,10 @@ def main(args: Optional[list[str]] = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()           # the graph's executor: every ready entity per wake-up
     executor.add_node(node)
+    gc.collect()
+    gc.freeze()                         # start-up objects out of the cyclic GC (no full-collection stalls)
     try:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)

@@ -22,7 +22,11 @@ logs its step count and wall time and exits 0. Parameters: ``scenario``,
 until every topic of the graph has its publisher, and, with
 ``wait_for_recorder`` (false), until the recorder reports on
 ``/recorder/matched`` that its subscription of every topic is matched, so a
-recording starts with the very first message.
+recording starts with the very first message; then ``match_settle_s`` (0.5)
+more: DDS matching is two-sided, each side learns of it on its own, and the
+recorder can only report its readers' side; a writer that has not matched the
+recorder's reader yet would publish its first message past the bag (seen once:
+the leader's state of step 0).
 """
 from __future__ import annotations
 
@@ -54,6 +58,7 @@ class UgvPlant(GraphNode):
         self.declare_parameter("progress_every_s", 2.0)
         self.declare_parameter("wait_for_graph_s", 30.0)
         self.declare_parameter("wait_for_recorder", False)
+        self.declare_parameter("match_settle_s", 0.5)
         self.step_timeout = float(self.get_parameter("step_timeout_s").value)
         self.resend = float(self.get_parameter("resend_s").value)
         self.progress_every = float(self.get_parameter("progress_every_s").value)
@@ -86,6 +91,8 @@ class UgvPlant(GraphNode):
         self.phase = 1
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.graph_deadline = time.monotonic() + float(self.get_parameter("wait_for_graph_s").value)
+        self.settle = float(self.get_parameter("match_settle_s").value)
+        self.complete_since: float | None = None     # when the graph was first seen complete
         self.wait_recorder = bool(self.get_parameter("wait_for_recorder").value)
         expected = topics.graph_topics(self.names)
         if sc.case == 1:
@@ -114,8 +121,14 @@ class UgvPlant(GraphNode):
 
     def on_start_check(self) -> None:
         missing = self.missing_from_graph()
-        if missing and time.monotonic() < self.graph_deadline:
+        now = time.monotonic()
+        if missing and now < self.graph_deadline:
+            self.complete_since = None
             return
+        if not missing and self.wait_recorder:      # let the writers' side of the matches catch up
+            self.complete_since = now if self.complete_since is None else self.complete_since
+            if now - self.complete_since < self.settle and now < self.graph_deadline:
+                return
         if missing:
             self.get_logger().warning(f"starting without: {', '.join(missing)}")
         self.start_timer.cancel()
