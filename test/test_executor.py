@@ -163,6 +163,8 @@ def test_intra_process_bus_same_objects_in_order_without_recursion(ctx):
     bad.defer(node, String, "/t", lambda m: None, QOS, {})
     with pytest.raises(ValueError, match="/t"):
         bad.resolve()
+    with pytest.raises(ValueError, match="topic /t: published as Int32 and as String"):
+        bad.add_publisher("/t", String)
     node.destroy_node()
 
 
@@ -181,3 +183,4 @@ def test_qos_events_are_served(ctx):
     spin_until(ex, lambda: len(events) > 0)
     assert events[0].total_count >= 1
     node.destroy_node()
+

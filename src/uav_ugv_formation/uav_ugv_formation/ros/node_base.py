@@ -127,10 +127,17 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
         except ScenarioError as exc:
             print(f"{sys.argv[0].rsplit('/', 1)[-1]}: bad scenario: {exc}", file=sys.stderr)
             return 2
+        except ValueError as exc:           # e.g. ros.intra: one topic published with two types
+            print(f"{sys.argv[0].rsplit('/', 1)[-1]}: {exc}", file=sys.stderr)
+            return 2
         finally:
             intra.deactivate()
         if bus is not None:
-            routes = bus.resolve()
+            try:
+                routes = bus.resolve()
+            except ValueError as exc:       # one topic, two types (a remap gone wrong): name it, exit 2
+                print(f"{sys.argv[0].rsplit('/', 1)[-1]}: {exc}", file=sys.stderr)
+                return 2
             nodes[0].get_logger().info(f"{len(nodes)} nodes in one process: {routes['intra']} subscriptions "
                                        f"intra-process, {routes['dds']} over DDS")
         executor = LeanExecutor(intra=bus)
