@@ -184,3 +184,20 @@ def test_qos_events_are_served(ctx):
     assert events[0].total_count >= 1
     node.destroy_node()
 
+
+
+def test_coroutine_awaiting_a_future_is_refused_not_spun_on(ctx):
+    from rclpy.task import Future
+    node = rclpy.create_node("lean_await", context=ctx)
+    never = Future()
+
+    async def waits():
+        await never
+
+    node.create_timer(0.01, waits)
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(node)
+    with pytest.raises(RuntimeError, match="awaits a future"):
+        for _ in range(100):
+            ex.spin_once(timeout_sec=0.05)
+    node.destroy_node()

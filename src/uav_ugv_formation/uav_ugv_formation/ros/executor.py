@@ -4,8 +4,8 @@ rclpy's ``SingleThreadedExecutor.spin_once`` (rclpy 7.1, Jazzy) builds a new
 wait set, a timeout timer and one ``Task`` per callback, and serves a single
 callback per wait: with ~10 entities per node that costs 150-300 µs per
 callback, which was most of the graph's CPU per lockstep step (see
-``bench/README.md``). :class:`LeanExecutor` keeps one ``rcl`` wait set (sized
-again only when the node set changes), and after each wait serves every ready
+``bench/README.md``). :class:`LeanExecutor` keeps one ``rcl`` wait set (made
+again only when the number of entities changes), and after each wait serves every ready
 timer, subscription (one message each: more queued ones wake the next wait at
 once), service, client and guard condition, in that order, node by node,
 then the intra-process deliveries queued so far (:mod:`ros.intra`, composed
@@ -18,8 +18,8 @@ number of event handlers.
 
 Same semantics as the single-threaded executor for what the graph uses:
 callbacks run in this thread, one at a time, so callback groups need no
-locking; coroutine callbacks are driven to completion (they must not wait on
-futures the executor would have to resolve). Entities created or destroyed
+locking; a coroutine callback runs to its end at once (one that awaits a
+future is refused with a RuntimeError naming it, rather than spun on). Entities created or destroyed
 inside a callback take effect at the next wake-up. Not thread-safe: spin it
 from one thread, destroy its nodes only after spinning.
 """
@@ -55,11 +55,14 @@ def _call(callback: Callable, *args) -> Any:
 
 
 def _drive(coro) -> Any:
+    """Run a coroutine that completes without waiting (what the graph's callbacks do)."""
     try:
-        while True:
-            coro.send(None)
+        coro.send(None)
     except StopIteration as stop:
         return stop.value
+    coro.close()
+    raise RuntimeError(f"{getattr(coro, '__qualname__', coro)}: a coroutine callback that awaits a future "
+                       "is not supported by LeanExecutor (use rclpy's executors for that)")
 
 
 class LeanExecutor:
