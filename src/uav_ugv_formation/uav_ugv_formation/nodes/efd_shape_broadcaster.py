@@ -1,11 +1,12 @@
 """Node ``efd_shape_broadcaster``: the desired shape on ``/formation/shape``, and the task switch.
 
-Each control step it publishes on ``/formation/shape`` the EFD vectors (3) with their first two time
-derivatives, the IPF terms (5) of the deployment curve, the phase, the Task-2
-time and, from the switch on, each robot's δ_j (Fig. 8); on ``/formation/phase`` (latched) it publishes the phase
-when it changes, for the nodes that only need to know when the run ends (the
-plant, the torque loops), so they need not take the whole shape each step. The logic is
-:class:`core.formation.ShapeBroadcasterCore`: the switch is decided from every
+Each control step it publishes on ``/formation/shape`` the EFD vectors (3)
+with their first two time derivatives, the IPF terms (5) of the deployment
+curve, the phase, the Task-2 time and, from the switch on, each robot's δ_j
+(Fig. 8); on ``/formation/phase`` (latched) it publishes the phase when it
+changes, for the nodes that only need to know when the run ends (the plant,
+the torque loops), so they need not take the whole shape each step. The logic
+is :class:`core.formation.ShapeBroadcasterCore`: the switch is decided from every
 robot's odometry of the same step (see that docstring for why not from the
 tracking states, which it still watches for the run summary).
 

@@ -9,8 +9,8 @@ tracking ``task_time_k + dt`` (0 in Task 1), exactly as the batch simulator.
 State k+1 is published as soon as it is computed; when ``/clock`` announces
 step k the state of step k is published if it has not been yet (step 0), or
 re-published if that was ``resend_s`` (0.25 s, wall) ago or more (the plant is
-resending step k for a node that missed it), not on every step. With ``model: virtual`` the
-state is the reference (Sec. 7.2). If shapes of several steps were missed
+resending step k for a node that missed it), not on every step. With
+``model: virtual`` the state is the reference (Sec. 7.2). If shapes of several steps were missed
 (the process was paused), it catches up one dt at a time.
 
 Realtime (``mode: realtime``): a timer of period dt on the node's clock (the
