@@ -2,7 +2,8 @@
 # Shared helpers for the scripts in this folder; source it, don't run it.
 #
 #   UAV_ROOT              repo root
-#   uav_activate          activate .venv and source install/setup.bash
+#   uav_activate          activate .venv and source install/setup.bash (and, under
+#                         localhost-only discovery, config/fastdds_localhost.xml: see there)
 #   run_exe PKG EXE ARGS  `ros2 run PKG EXE ARGS` when ros2 is on PATH, else the
 #                         executable colcon installed under install/ (UAV_EXEC=1: exec it)
 #   run_node EXE OPTIONS  one node of uav_ugv_formation with --ns/--scenario/... turned into --ros-args
@@ -21,6 +22,12 @@ uav_activate() {
     # shellcheck disable=SC1091
     source "$UAV_ROOT/install/setup.bash"
     ((had_u)) && set -u
+    # Localhost-only discovery reaches 4 participants' ports by default: widen it for
+    # large graphs, unless the user has a Fast DDS profile of their own.
+    if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST && "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" == rmw_fastrtps_cpp &&
+          -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]]; then
+        export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_localhost.xml"
+    fi
     return 0
 }
 

@@ -10,8 +10,8 @@
 # each through its scripts/run_<node>.sh (--compose robot: one process per robot for its
 # two nodes; --compose all: every node in one process, messages between them
 # intra-process, see nodes/composed.py; auto, the default: none up to 8 robots, all above,
-# since one process per node costs ~1 ms CPU per process per step and Fast DDS with
-# localhost-only discovery did not connect every pair of ~40 processes). The plant
+# since one process per node costs ~1 ms CPU per process per step: N = 20 runs 5x
+# faster composed). The plant
 # starts once every topic has its publisher and the recorder's subscription. Logs go
 # to DIR/logs/, the run summary to DIR/summary.json, published-versus-recorded counts to DIR/counts.json (default DIR:
 # bags/<scenario>_case<C>_<time>/). Progress (simulated time, phase) comes from the

@@ -198,3 +198,27 @@ def test_composed_graph_gives_the_same_run(tmp_path, compose):
     assert_matches_batch(summary(tmp_path / "run"), config)
     counts = json.loads((tmp_path / "run" / "counts.json").read_text())
     assert all(c["published"] == c["recorded"] for c in counts.values()), counts
+
+
+@pytest.mark.parametrize("range_, preset, expected", [
+    ("LOCALHOST", None, "config/fastdds_localhost.xml"),     # widened initial-peer range
+    ("LOCALHOST", "/my/own.xml", "/my/own.xml"),              # a user's profile is kept
+    ("SUBNET", None, ""),                                     # multicast discovery: nothing to do
+])
+def test_localhost_discovery_gets_the_wide_initial_peer_profile(range_, preset, expected):
+    import os
+    import xml.etree.ElementTree as ET
+    env = {k: v for k, v in os.environ.items() if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")}
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = range_
+    if preset:
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = preset
+    p = subprocess.run(["bash", "-c", f'source "{SCRIPTS}/_common.sh" && uav_activate && '
+                                      'echo "${FASTRTPS_DEFAULT_PROFILES_FILE:-}"'],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert p.returncode == 0, p.stderr
+    got = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
+    assert got == (str(REPO / expected) if expected.startswith("config/") else expected)
+    if expected.startswith("config/"):
+        ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+        root = ET.parse(got).getroot()
+        assert root.find(".//f:maxInitialPeersRange", ns).text == "64"
