@@ -65,6 +65,12 @@ def _drive(coro) -> Any:
                        "is not supported by LeanExecutor (use rclpy's executors for that)")
 
 
+def _ready(ws, kind: str, entities: list) -> list:
+    """The entities of one kind that the last wait reported ready (decided before any is served)."""
+    ready = set(ws.get_ready_entities(kind))
+    return [e for e in entities if e.handle.pointer in ready]
+
+
 class LeanExecutor:
     """Single-threaded executor that serves every ready entity per wait (see module doc)."""
 
@@ -135,48 +141,39 @@ class LeanExecutor:
         if not self._context.ok():
             return 0
         served = 0
-        ready = ws.get_ready_entities('timer')
-        for t in timers:
-            if t.handle.pointer in ready:
-                try:
-                    if not t.handle.is_timer_ready():
-                        continue          # cancelled meanwhile (rcl reports those as ready)
-                    t.handle.call_timer()
-                except InvalidHandle:
-                    continue
-                _call(t.callback)
+        for t in _ready(ws, 'timer', timers):
+            try:
+                if not t.handle.is_timer_ready():
+                    continue              # cancelled meanwhile (rcl reports those as ready)
+                t.handle.call_timer()
+            except InvalidHandle:
+                continue
+            _call(t.callback)
+            served += 1
+        for s in _ready(ws, 'subscription', subs):
+            served += self._take(s)
+        for srv in _ready(ws, 'service', services):
+            try:
+                request, header = srv.handle.service_take_request(srv.srv_type.Request)
+            except InvalidHandle:
+                continue
+            if header is not None:
+                srv.send_response(_call(srv.callback, request, srv.srv_type.Response()), header)
                 served += 1
-        ready = ws.get_ready_entities('subscription')
-        for s in subs:
-            if s.handle.pointer in ready:
-                served += self._take(s)
-        ready = ws.get_ready_entities('service')
-        for srv in services:
-            if srv.handle.pointer in ready:
+        for c in _ready(ws, 'client', clients):
+            try:
+                header, response = c.handle.take_response(c.srv_type.Response)
+            except InvalidHandle:
+                continue
+            if header is not None:
                 try:
-                    request, header = srv.handle.service_take_request(srv.srv_type.Request)
-                except InvalidHandle:
-                    continue
-                if header is not None:
-                    srv.send_response(_call(srv.callback, request, srv.srv_type.Response()), header)
-                    served += 1
-        ready = ws.get_ready_entities('client')
-        for c in clients:
-            if c.handle.pointer in ready:
-                try:
-                    header, response = c.handle.take_response(c.srv_type.Response)
-                except InvalidHandle:
-                    continue
-                if header is not None:
-                    try:
-                        future = c.get_pending_request(header.request_id.sequence_number)
-                    except KeyError:
-                        continue          # the request was cancelled
-                    future.set_result(response)
-                    served += 1
-        ready = ws.get_ready_entities('guard_condition')
-        for g in guards:
-            if g.handle.pointer in ready and g.callback is not None:
+                    future = c.get_pending_request(header.request_id.sequence_number)
+                except KeyError:
+                    continue              # the request was cancelled
+                future.set_result(response)
+                served += 1
+        for g in _ready(ws, 'guard_condition', guards):
+            if g.callback is not None:
                 _call(g.callback)
                 served += 1
         for w in waitables:
