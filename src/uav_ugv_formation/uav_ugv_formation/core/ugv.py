@@ -65,7 +65,7 @@ class UGVParams:
 class FrictionDisturbance:
     """Sec. 7.1 friction F̄ and disturbance settings for one robot, given δ_j.
 
-    τ̄_d(t) itself is evaluated, for all robots at once, by :meth:`UGVPlant.disturbance`.
+    τ̄_d(t) itself is evaluated, for all robots at once, by :meth:`UGVPlant.disturbances`.
     """
 
     delta: float
@@ -77,10 +77,16 @@ class FrictionDisturbance:
         return np.array([self.delta * self.friction_v * v, (1.0 - self.delta) * self.friction_w * w])
 
 
-def kinematics(q: np.ndarray, v: np.ndarray, w: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """q̇ of (11) for N robots: q (N, 3), v, w, d (N,)."""
+def kinematics(q: np.ndarray, v: np.ndarray, w: np.ndarray, d: np.ndarray,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """q̇ of (11) for N robots: q (N, >= 3), v, w, d (N,); written into out[:, :3] if given (returns out)."""
     c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-    return np.column_stack([v * c - d * w * s, v * s + d * w * c, w])
+    out = np.empty((len(v), 3)) if out is None else out
+    dw = d * w
+    out[:, 0] = v * c - dw * s
+    out[:, 1] = v * s + dw * c
+    out[:, 2] = w
+    return out
 
 
 @dataclass
@@ -111,13 +117,6 @@ class UGVPlant:
     def n(self) -> int:
         return len(self.params)
 
-    def disturbance(self, t: float) -> np.ndarray:
-        """τ̄_d(t) for all robots, (N, 2)."""
-        dl = self._delta
-        return self._dist[:, None] * np.column_stack([
-            0.7 * np.exp(-0.5 * t) + 0.3 * dl * np.cos(2.0 * t),
-            0.3 * np.exp(-0.3 * dl * t) + 0.12 * np.sin(3.0 * t)])
-
     def disturbances(self, times: np.ndarray) -> np.ndarray:
         """τ̄_d at several times for all robots, (len(times), N, 2) (one vectorised evaluation)."""
         t = np.asarray(times, dtype=float)[:, None]
@@ -127,23 +126,13 @@ class UGVPlant:
         out[:, :, 1] = 0.3 * np.exp(-0.3 * dl * t) + 0.12 * np.sin(3.0 * t)
         return out * self._dist[None, :, None]
 
-    def friction(self, v: np.ndarray, w: np.ndarray) -> np.ndarray:
-        return np.column_stack([self._delta * self._fv * v, (1.0 - self._delta) * self._fw * w])
-
-    def derivatives(self, state: np.ndarray, force: np.ndarray, t: float,
-                    tau_d: np.ndarray | None = None) -> np.ndarray:
-        """ṡ for all robots given generalised force B̄τ (N, 2) (and τ̄_d(t) if already known)."""
+    def derivatives(self, state: np.ndarray, force: np.ndarray, tau_d: np.ndarray) -> np.ndarray:
+        """ṡ for all robots given generalised force B̄τ (N, 2) and τ̄_d (N, 2) at that time."""
         v, w = state[:, 3], state[:, 4]
-        c, s = np.cos(state[:, 2]), np.sin(state[:, 2])
-        dw = self._d * w
-        td = self.disturbance(t) if tau_d is None else tau_d
-        out = np.empty_like(state)
-        out[:, 0] = v * c - dw * s                       # (11)
-        out[:, 1] = v * s + dw * c
-        out[:, 2] = w
+        out = kinematics(state, v, w, self._d, np.empty_like(state))   # (11)
         # (12): M̄ v̇ = B̄τ − V̄_m v − F̄ − τ̄_d, V̄_m v = (−m_c d w², m_c d v w)
-        out[:, 3] = (force[:, 0] + self._mcd * w * w - self._kv * v - td[:, 0]) / self._M[:, 0]
-        out[:, 4] = (force[:, 1] - self._mcd * v * w - self._kw * w - td[:, 1]) / self._M[:, 1]
+        out[:, 3] = (force[:, 0] + self._mcd * w * w - self._kv * v - tau_d[:, 0]) / self._M[:, 0]
+        out[:, 4] = (force[:, 1] - self._mcd * v * w - self._kw * w - tau_d[:, 1]) / self._M[:, 1]
         return out
 
     def step(self, tau: np.ndarray, dt: float, substeps: int = 4) -> np.ndarray:
@@ -157,10 +146,10 @@ class UGVPlant:
             t += h
         td = self.disturbances(np.array(times))             # τ̄_d for every stage at once
         for i in range(substeps):
-            k1 = self.derivatives(s, force, 0.0, td[3 * i])
-            k2 = self.derivatives(s + 0.5 * h * k1, force, 0.0, td[3 * i + 1])
-            k3 = self.derivatives(s + 0.5 * h * k2, force, 0.0, td[3 * i + 1])
-            k4 = self.derivatives(s + h * k3, force, 0.0, td[3 * i + 2])
+            k1 = self.derivatives(s, force, td[3 * i])
+            k2 = self.derivatives(s + 0.5 * h * k1, force, td[3 * i + 1])
+            k3 = self.derivatives(s + 0.5 * h * k2, force, td[3 * i + 1])
+            k4 = self.derivatives(s + h * k3, force, td[3 * i + 2])
             s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self.state, self.t = s, self.t + dt
         return s
