@@ -177,7 +177,7 @@ class FormationControllerCore:
             v_c, w_c = control_law(e, ref, gains, xi)
         definite, residual = lyapunov_rate_terms(e, ref, w_c, gains, sc.ugv.d, xi)
         h, grad = ipf.value_and_gradient(q[:2])
-        return ControlOutput(v_c, w_c, ref, e, h, abs(h) / max(math.hypot(grad[0], grad[1]), 1e-300),
+        return ControlOutput(v_c, w_c, ref, e, h, ipf.distance_from(h, grad),
                              lyapunov(e, gains), definite, residual, delta, leader is None)
 
     def advance(self, dt: float) -> None:

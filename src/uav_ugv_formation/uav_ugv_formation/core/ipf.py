@@ -107,11 +107,15 @@ class IPF:
         h = float(self.coeffs @ (mu * mv))
         return h, np.array([self._cdi @ (pu[self._eim1] * mv), self._cdj @ (mu * pv[self._ejm1])])
 
+    @staticmethod
+    def distance_from(h: float, grad: np.ndarray) -> float:
+        """|H| / |∇H| (metres) from H and ∇H at one point (as :meth:`value_and_gradient` gives them)."""
+        return abs(h) / max(math.hypot(grad[0], grad[1]), 1e-300)
+
     def distance(self, xy: np.ndarray) -> np.ndarray | float:
         """First-order distance estimate |H| / |∇H| (metres)."""
         if np.ndim(xy) == 1:
-            h1, g1 = self.value_and_gradient(xy)
-            return abs(h1) / max(math.hypot(g1[0], g1[1]), 1e-300)
+            return self.distance_from(*self.value_and_gradient(xy))
         h = self.value(xy)
         g = np.linalg.norm(self.gradient(xy), axis=-1)
         return np.abs(h) / np.maximum(g, 1e-300)
