@@ -482,11 +482,8 @@ class Timings:
 def instrumented_run(sc, conversions: bool) -> Timings:
     """The batch simulator's loop (core/sim.py simulate) with every core call timed; optionally
     the message conversions a node does per step, on the same data."""
-    from uav_ugv_formation.core.formation import (PHASE_DEPLOYMENT, PHASE_DONE, FormationControllerCore,
-                                                  ShapeBroadcasterCore)
-    from uav_ugv_formation.core.quadrotor import leader_from_config
-    from uav_ugv_formation.core.sim import (friction_models, leader_planar, make_plant, next_task_time,
-                                            step_time, velocity_loops)
+    from uav_ugv_formation.core.formation import PHASE_DEPLOYMENT, PHASE_DONE
+    from uav_ugv_formation.core.sim import leader_planar, next_task_time, sim_parts, step_time
     tm = Timings()
     if conversions:
         from nav_msgs.msg import Odometry
@@ -495,16 +492,12 @@ def instrumented_run(sc, conversions: bool) -> Timings:
         from uav_ugv_formation.ros import convert as cv
         clock = cv.StepClock(sc.dt)
     dt = sc.dt
-    leader = leader_from_config(sc.leader, dt)
-    l0 = leader.state
-    broadcaster = ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi))
-    ipf_terms = broadcaster.ipf.terms()
-    models = friction_models(sc)
-    plant = make_plant(sc, models)
-    loops = velocity_loops(sc, models)
-    controllers = [FormationControllerCore(sc, j) for j in range(sc.n_robots)]
-    max_steps = int(round((sc.time_limit_s + sc.tvf_duration_s) / dt)) + 2
-    for k in range(max_steps):
+    parts = sim_parts(sc)                  # built as simulate() builds them
+    leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
+                                                      parts.controllers)
+    if conversions:                        # prebuilt once, as the shape broadcaster node does
+        ipf_terms = cv.ipf_term_msgs(broadcaster.ipf.terms())
+    for k in range(parts.max_steps):
         t = step_time(k, dt)
         ls = leader.state
         lp = leader_planar(ls)

@@ -126,6 +126,28 @@ def make_plant(sc: Scenario, models: list[FrictionDisturbance]) -> UGVPlant:
     return UGVPlant([sc.ugv] * sc.n_robots, models, np.column_stack([sc.initial_poses, np.zeros((sc.n_robots, 2))]))
 
 
+@dataclass
+class SimParts:
+    """What a batch run steps, built once per run (``simulate`` and bench/perf.py's timed copy of it)."""
+
+    leader: Any
+    broadcaster: ShapeBroadcasterCore
+    plant: UGVPlant
+    loops: list
+    controllers: list[FormationControllerCore]
+    max_steps: int
+
+
+def sim_parts(sc: Scenario) -> SimParts:
+    """Leader at the hover point, broadcaster, plant, velocity loops and controllers of ``sc``."""
+    leader = leader_from_config(sc.leader, sc.dt)
+    l0 = leader.state
+    models = friction_models(sc)
+    return SimParts(leader, ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi)), make_plant(sc, models),
+                    velocity_loops(sc, models), [FormationControllerCore(sc, j) for j in range(sc.n_robots)],
+                    int(round((sc.time_limit_s + sc.tvf_duration_s) / sc.dt)) + 2)
+
+
 def step_time(k: int, dt: float) -> float:
     """t_k = k·dt (from the step counter, never accumulated)."""
     return k * dt
@@ -145,17 +167,12 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
     deployment references advance by dt.
     """
     dt = sc.dt
-    leader = leader_from_config(sc.leader, dt)
-    l0 = leader.state
-    broadcaster = ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi))
-    models = friction_models(sc)
-    plant = make_plant(sc, models)
-    loops = velocity_loops(sc, models)
-    controllers = [FormationControllerCore(sc, j) for j in range(sc.n_robots)]
+    parts = sim_parts(sc)
+    leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
+                                                      parts.controllers)
     logs = [RobotLog() for _ in sc.robot_names]
     leader_rows: list[list[float]] = []
-    max_steps = int(round((sc.time_limit_s + sc.tvf_duration_s) / dt)) + 2
-    for k in range(max_steps):
+    for k in range(parts.max_steps):
         t = step_time(k, dt)
         ls = leader.state
         lp = leader_planar(ls)
