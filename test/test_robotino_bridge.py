@@ -488,7 +488,12 @@ def _posts_with(emu, body, since=-math.inf):
 def test_rest_bodies_resend_rate_and_latency(ros_env, emulator):
     emu = emulator()
     start, probe_for = ros_env
-    bridge = start("ugv_h", params=_rest_params(emu))
+    # This test is about bodies, re-send rate and latency, not the watchdog (tested on its own):
+    # a watchdog of 1 s instead of 0.2 s keeps a stall of this test process (it publishes
+    # cmd_vel at 20 Hz) from reading as a wrong body. A full-suite run on a loaded 2-core VM
+    # once saw a body other than the command in the driving window, most likely such a stall
+    # and the watchdog's zero (not confirmed: the assertion now prints the bodies).
+    bridge = start("ugv_h", params=_rest_params(emu, watchdog_timeout=1.0))
     probe = probe_for("ugv_h")
     _wait_discovery(probe, bridge)
     assert probe.spin_until(lambda: len(emu.omnidrive_requests()) > 0, 10.0), bridge.log()
@@ -517,7 +522,8 @@ def test_rest_bodies_resend_rate_and_latency(ros_env, emulator):
     for r in emu.omnidrive_requests():
         assert isinstance(r.body, list) and len(r.body) == 3 and r.body[1] == 0.0
         assert all(isinstance(x, float) for x in r.body)
-    assert all(r.body == [0.3, 0.0, 0.5] for r in driving)
+    assert all(r.body == [0.3, 0.0, 0.5] for r in driving), [(r.t - t1, r.body) for r in driving
+                                                               if r.body != [0.3, 0.0, 0.5]]
     gaps = np.diff([r.t for r in driving])
     print(f"\n[robotino_bridge] REST re-send rate idle {idle_rate:.1f} Hz, driving {drive_rate:.1f} Hz "
           f"(send_rate_hz 20, cmd_vel at 20 Hz); max gap {1000 * gaps.max():.1f} ms")
