@@ -148,3 +148,21 @@ def test_perfect_velocity_tracking_converges_and_v_rises_only_through_the_residu
     rises = vdot_fd[5:-5] > 1e-3
     assert rises.any()                                          # (34) does rise: Theorem 5.1's gap
     assert np.all(residual[5:-5][rises] > 0)                    # and every rise is the K_v / d residual
+
+
+@pytest.mark.parametrize("omega", [0.4, -0.7])
+def test_heading_17_18_of_a_circle_closed_form(omega):
+    # p_r = c + R (cos Ωt, sin Ωt): (17)-(18) give v_r = R|Ω|, θ_r = Ωt ± π/2 (direction of travel), w_r = Ω.
+    r, t = 2.5, 1.3
+    ph = omega * t
+    p_dot = r * omega * np.array([-math.sin(ph), math.cos(ph)])
+    p_ddot = -r * omega ** 2 * np.array([math.cos(ph), math.sin(ph)])
+    want_theta = ph + math.copysign(math.pi / 2, omega)
+    theta, w = heading_from_velocity(p_dot, p_ddot, want_theta + 0.1)
+    assert theta == pytest.approx(want_theta, abs=1e-12)
+    assert w == pytest.approx(omega, abs=1e-12)
+    assert Reference(np.zeros(2), p_dot, theta, w).v == pytest.approx(r * abs(omega), abs=1e-12)
+    # unwrapped next to the previous heading (θ_r continuous), and held at rest
+    assert heading_from_velocity(p_dot, p_ddot, want_theta + 2 * math.pi)[0] == pytest.approx(
+        want_theta + 2 * math.pi, abs=1e-12)
+    assert heading_from_velocity(np.array([1e-4, 0.0]), p_ddot, 0.77) == (0.77, 0.0)

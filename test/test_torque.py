@@ -148,3 +148,30 @@ def test_case1_servo_by_hand():
     force, e_v = servo.generalized_force(np.array([1.0, 0.5]), np.array([0.8, 0.6]))
     np.testing.assert_allclose(e_v, [0.2, -0.1], rtol=1e-13)
     np.testing.assert_allclose(force, [M1 * 1.5 * 0.2, M2 * 2.0 * -0.1], rtol=1e-13)
+
+
+def test_velocity_error_energy_49_52_on_the_plant():
+    # W = ½ e_vᵀ M̄ e_v, the part of Q̃ (49) the torque loop adds. By (50), (46) and V̄_m skew (51):
+    # Ẇ = −e_vᵀ M̄ K₄ e_v + e_vᵀ τ̄_d − Σ γ_i |e_v,i|, and (52) Ẇ ≤ −e_vᵀ M̄ K₄ e_v − Σ |e_v,i| (γ_i − |τ̄_d,i|).
+    # Ẇ is computed from the plant's own (13), not from the law.
+    rng = np.random.default_rng(5)
+    M, K4, gamma = np.diag([M1, M2]), np.diag([1.5, 1.5]), np.array([1.15, 0.435])
+    dt = 0.02
+    for trial in range(20):
+        delta, t = rng.uniform(0.0, 1.0), rng.uniform(0.0, 20.0)
+        ctrl = RobustTorqueController(P, FrictionDisturbance(delta), TorqueGains())
+        v = rng.uniform([-1.0, -1.0], [1.5, 1.0])
+        plant = UGVPlant([P], [FrictionDisturbance(delta)], np.array([[0.0, 0.0, 0.3, *v]]))
+        vc_prev = v + rng.uniform(-0.3, 0.3, 2)
+        v_c = vc_prev + rng.uniform(-0.05, 0.05, 2)
+        ctrl.torques(vc_prev, v, dt)
+        tau = ctrl.torques(v_c, v, dt)
+        tau_d = plant.disturbances(np.array([t]))[0, 0]
+        v_dot = plant.derivatives(plant.state, (P.B @ tau)[None, :], tau_d[None, :])[0, 3:5]
+        e_v = v_c - v
+        w_dot = e_v @ M @ ((v_c - vc_prev) / dt - v_dot)
+        np.testing.assert_allclose(w_dot, -e_v @ M @ K4 @ e_v + e_v @ tau_d - gamma @ np.abs(e_v), rtol=1e-10,
+                                   atol=1e-12, err_msg=f"trial {trial}")
+        assert np.all(np.abs(tau_d) < gamma)
+        assert w_dot <= -e_v @ M @ K4 @ e_v - np.abs(e_v) @ (gamma - np.abs(tau_d)) + 1e-12
+        assert w_dot < 0.0

@@ -59,7 +59,12 @@ def gradient_scale(ipf: IPF, curve: EFD, samples: int = 400) -> float:
 
 
 def virtual_force(ipf: IPF, p: np.ndarray, lambda1: float, eps: float, force_max: float) -> np.ndarray:
-    """Bounded virtual force (22) at p."""
+    """Bounded virtual force (22) at ``p`` (2,) [m]: (2,) [m/s].
+
+    It gives dH/dt = −λ₁ H along the particle (19)-(20), i.e. (21) ∇H·F = −λ₁ H, while |∇H| ≫ ``eps``.
+    ``ipf`` the field H (value_and_gradient); ``lambda1`` λ₁ [1/s]; ``eps`` the regularisation ε of |∇H|
+    (∇H's unit); ``force_max`` the bound on |F| [m/s].
+    """
     h, g = ipf.value_and_gradient(p)
     f = -lambda1 * h * g / (float(g @ g) + eps * eps)
     n = float(np.linalg.norm(f))
@@ -114,7 +119,10 @@ class DeploymentReference:
 
 
 def virtual_forces(field, p: np.ndarray, lambda1: float, eps: float, force_max: float) -> np.ndarray:
-    """The bounded force (22) at N points p (N, 2) at once [m/s]; ``field`` has vectorised value/gradient."""
+    """The bounded force (22) at N points ``p`` (N, 2) [m] at once: (N, 2) [m/s]; (21) holds where not bounded.
+
+    ``field`` has vectorised value/gradient; ``lambda1`` λ₁ [1/s]; ``eps`` ε (∇H's unit); ``force_max`` [m/s].
+    """
     h = np.asarray(field.value(p), dtype=float)
     g = np.asarray(field.gradient(p), dtype=float)
     f = (-lambda1 * h / (np.sum(g * g, axis=1) + eps * eps))[:, None] * g
@@ -126,8 +134,9 @@ def virtual_forces(field, p: np.ndarray, lambda1: float, eps: float, force_max: 
 
 def integrate_particles(field, starts: np.ndarray, lambda1: float, eps: float, force_max: float, dt: float,
                         steps: int) -> np.ndarray:
-    """Particles of (22) from ``starts`` (N, 2), RK4 at period dt: positions (steps + 1, N, 2) [m].
+    """Particles of (22) from ``starts`` (N, 2) [m], RK4 at period ``dt`` [s] for ``steps`` steps: positions (steps + 1, N, 2) [m].
 
+    ``field``, ``lambda1`` [1/s], ``eps``, ``force_max`` [m/s] as in :func:`virtual_forces`.
     The particle part of :meth:`DeploymentReference.step` for many particles at once (the
     filter does not feed back into the particle, so the particle path is a function of the
     start alone).

@@ -56,11 +56,11 @@ class EFD:
         return int(len(self.A))
 
     def offset(self, delta: np.ndarray | float) -> np.ndarray:
-        """EFDs(δ) of (4)/(27): offsets from the centre, shape (2,) or (2, N)."""
+        """EFDs(δ) of (4)/(27): offsets from the centre [m] at ``delta`` [rad], scalar or (N,); shape (2,) or (2, N)."""
         return efd_offset(self.A, self.B, self.C, self.D, delta)
 
     def point(self, delta: np.ndarray | float) -> np.ndarray:
-        """Curve points of (1), shape (2,) or (2, N)."""
+        """Curve points of (1) at parameter(s) ``delta`` [rad], scalar or (N,): shape (2,) or (2, N) [m]."""
         off = self.offset(delta)
         centre = np.array([self.a0, self.c0])
         return off + (centre if off.ndim == 1 else centre[:, None])
@@ -97,7 +97,11 @@ class EFD:
 
 def efd_offset(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
                delta: np.ndarray | float) -> np.ndarray:
-    """Σ_k (A_k cos kδ + B_k sin kδ, C_k cos kδ + D_k sin kδ): eq. (27)."""
+    """Σ_k (A_k cos kδ + B_k sin kδ, C_k cos kδ + D_k sin kδ): eq. (27).
+
+    ``A``, ``B``, ``C``, ``D``: the harmonics' coefficients, each (n_h,) [m]; ``delta``: curve parameter(s)
+    [rad], scalar or (N,). Returns the offsets from the centre [m], shape (2,) or (2, N).
+    """
     k = np.arange(1, len(A) + 1, dtype=float)
     d = np.atleast_1d(np.asarray(delta, dtype=float))
     kd = np.outer(k, d)
@@ -130,8 +134,10 @@ def fit_efd(points: np.ndarray, n_h: int, m_s: Optional[int] = None,
             parametrisation: str = "arclength") -> EFD:
     """Eq. (2) with the 2/M_s normalisation, on arc-length-resampled points.
 
-    ``points`` (M, 2) is a closed contour without the first point repeated.
-    ``m_s`` is the number of samples of the transform (default max(M, 8 n_h)).
+    ``points`` (M, 2) [m] is a closed contour without the first point repeated; ``n_h`` the number of
+    harmonics. ``m_s`` is the number of samples of the transform (default max(M, 8 n_h)).
+    ``parametrisation``: "arclength" (resample evenly by arc length, δ_i = 2πi/M_s) or "index"
+    (δ_i = 2πi/M on the points as given, the paper's printed (2)). Returns the EFD [m].
     """
     pts = np.asarray(points, dtype=float)
     if parametrisation == "arclength":
@@ -252,7 +258,7 @@ class DynamicEFD:
         return all(e.constant for exprs in self.variation.values() for e in exprs)
 
     def vectors(self, t: float, order: int = 0) -> tuple[np.ndarray, ...]:
-        """(A, B, C, D) at time t, or their ``order``-th time derivative."""
+        """(A, B, C, D) of (3) at time ``t`` [s], each (n_h,) [m], or their ``order``-th time derivative [m/s^order]."""
         out = []
         for letter in self.LETTERS:
             base = getattr(self.base, letter) if order == 0 else np.zeros(self.n_h)
@@ -263,11 +269,12 @@ class DynamicEFD:
         return tuple(out)
 
     def at(self, t: float) -> EFD:
+        """The static EFD of (3) frozen at time ``t`` [s] (the centre of the base shape)."""
         A, B, C, D = self.vectors(t)
         return EFD(self.base.a0, self.base.c0, A, B, C, D)
 
     def offset_derivatives(self, delta: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """EFDs(δ, t) of (27) and its first and second time derivatives, each (2,)."""
+        """EFDs(δ, t) of (27) [m] and its first and second time derivatives [m/s, m/s²], each (2,), at curve parameter ``delta`` [rad] and time ``t`` [s]."""
         return tuple(efd_offset(*self.vectors(t, order), delta) for order in (0, 1, 2))  # type: ignore[return-value]
 
 

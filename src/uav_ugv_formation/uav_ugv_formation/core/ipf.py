@@ -86,14 +86,14 @@ class IPF:
         return pu, pv
 
     def value(self, xy: np.ndarray) -> np.ndarray | float:
-        """H at one point (2,) or many (N, 2)."""
+        """H of (5) (the formation error e_Form of (16)) at one point ``xy`` (2,) or many (N, 2) [m]: float or (N,), in H's unit."""
         u, v = self._uv(xy)
         pu, pv = self._powers(u, v)
         h = (pu[:, self._ei] * pv[:, self._ej]) @ self.coeffs
         return float(h[0]) if np.ndim(xy) == 1 else h
 
     def gradient(self, xy: np.ndarray) -> np.ndarray:
-        """∇H in world units (1/m times H's unit), shape (2,) or (N, 2)."""
+        """∇H of (5) in world units (1/m times H's unit) at ``xy`` (2,) or (N, 2) [m], shape (2,) or (N, 2)."""
         u, v = self._uv(xy)
         pu, pv = self._powers(u, v)
         ei, ej = self._ei, self._ej
@@ -161,7 +161,12 @@ def evaluate_terms(terms: list[tuple[int, int, float]], xy: np.ndarray) -> np.nd
 def fit_ipf(efd: EFD, degree: int | None = None, samples: int = 400,
             zero_weight: float = 1.0e3, quality_samples: int = 1000,
             null_tol: float = 1.0e-10) -> IPF:
-    """Gradient-one least-squares IPF of degree 2 n_h (default) for ``efd``."""
+    """Gradient-one least-squares IPF (5) of degree 2 n_h (default) for ``efd``.
+
+    ``degree``: the polynomial degree d_p (default 2 n_h); ``samples``: curve points fitted; ``zero_weight``:
+    weight of H = 0 on the curve against |∇H| = 1; ``quality_samples``: curve points on which the fit's
+    distance error is measured; ``null_tol``: relative singular value below which a direction is null.
+    """
     deg = int(degree if degree is not None else 2 * efd.n_h)
     delta = TWO_PI * np.arange(samples) / samples
     pts = efd.point(delta).T

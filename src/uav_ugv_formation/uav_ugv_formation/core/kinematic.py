@@ -89,8 +89,10 @@ def heading_from_velocity(p_dot: np.ndarray, p_ddot: np.ndarray, theta_prev: flo
                           v_eps: float = 1e-3) -> tuple[float, float]:
     """θ_r = atan2(ẏ_r, ẋ_r) and θ̇_r = (ẋ ÿ − ẏ ẍ)/|ṗ|² of (18), held below ``v_eps``.
 
-    (18) prints tan⁻¹(ẏ/ẋ); the quadrant-correct atan2 is meant. Where the
-    reference is (nearly) at rest the heading is undefined: keep the last one.
+    (18) inverts the reference unicycle (17). ``p_dot`` ṗ_r (2,) [m/s], ``p_ddot`` p̈_r (2,) [m/s²],
+    ``theta_prev`` the last heading [rad] (the result is unwrapped next to it), ``v_eps`` [m/s].
+    Returns (θ_r [rad], w_r [rad/s]). (18) prints tan⁻¹(ẏ/ẋ); the quadrant-correct atan2 is meant.
+    Where the reference is (nearly) at rest the heading is undefined: keep the last one.
     """
     speed2 = float(p_dot @ p_dot)
     if speed2 < v_eps * v_eps:
@@ -102,14 +104,21 @@ def heading_from_velocity(p_dot: np.ndarray, p_ddot: np.ndarray, theta_prev: flo
 
 
 def tracking_error(q: np.ndarray, ref: Reference) -> np.ndarray:
-    """(e^x, e^y, e^θ) of (23) (rotation into the robot frame), e^θ wrapped."""
+    """(e^x, e^y, e^θ) of (23) (rotation into the robot frame), e^θ wrapped; (3,) [m, m, rad].
+
+    ``q`` the robot's posture (x, y, θ) (3,) [m, m, rad]; ``ref`` the reference (p_r [m], θ_r [rad]).
+    """
     c, s = math.cos(q[2]), math.sin(q[2])
     dx, dy = ref.p[0] - q[0], ref.p[1] - q[1]
     return np.array([c * dx + s * dy, -s * dx + c * dy, float(wrap_angle(ref.theta - q[2]))])
 
 
 def error_dynamics(q: np.ndarray, v: float, w: float, ref: Reference, d: float) -> np.ndarray:
-    """ė of (23) for robot velocity (v, w): the exact form of (29)."""
+    """ė of (23) for robot velocity (``v`` [m/s], ``w`` [rad/s]): the exact form of (29); (3,) [m/s, m/s, rad/s].
+
+    ``q`` posture (3,) [m, m, rad]; ``ref`` the reference with ṗ_r [m/s] and w_r [rad/s]; ``d`` the
+    offset of the tracked point [m].
+    """
     e = tracking_error(q, ref)
     c, s = math.cos(q[2]), math.sin(q[2])
     ur_x = c * ref.p_dot[0] + s * ref.p_dot[1]
@@ -119,7 +128,11 @@ def error_dynamics(q: np.ndarray, v: float, w: float, ref: Reference, d: float) 
 
 def xi_w_paper(e: np.ndarray, v_r: float, psi_dot: float, offset_norm: float,
                offset_rate_norm: float, gains: KinematicGains, d: float) -> float:
-    """ξ_w of (33) as printed (always <= 0; see the module docstring)."""
+    """ξ_w of (33) as printed [rad/s] (always <= 0; see the module docstring).
+
+    ``e`` (3,) [m, m, rad]; ``v_r`` [m/s]; ``psi_dot`` ψ̇_q [rad/s]; ``offset_norm`` |EFDs| [m];
+    ``offset_rate_norm`` |d EFDs/dt| [m/s]; ``gains`` K_y, K_θ, K_v; ``d`` [m].
+    """
     ey = abs(float(e[1]))
     bracket = (psi_dot * (d + offset_norm) + (v_r + gains.K_v) * gains.K_theta * d
                + math.sqrt(offset_rate_norm ** 2 + gains.K_v))
@@ -127,7 +140,11 @@ def xi_w_paper(e: np.ndarray, v_r: float, psi_dot: float, offset_norm: float,
 
 
 def control_law(e: np.ndarray, ref: Reference, gains: KinematicGains, xi_w: float = 0.0) -> tuple[float, float]:
-    """Pseudo-velocity command (v_c, w_c) of (24) / (31)-(33)."""
+    """Pseudo-velocity command (v_c [m/s], w_c [rad/s]) of (24) / (31)-(33).
+
+    (32)'s ξ_v is folded into v_r cos e^θ (module docstring). ``e`` (3,) [m, m, rad] of (23); ``ref`` the
+    reference (v_r [m/s], w_r [rad/s]); ``gains`` K_x, K_y, K_θ, K_v; ``xi_w`` [rad/s] (0, or (33)).
+    """
     v_r = ref.v
     kv = v_r + gains.K_v
     v_c = v_r * math.cos(e[2]) + gains.K_x * e[0]
@@ -136,13 +153,17 @@ def control_law(e: np.ndarray, ref: Reference, gains: KinematicGains, xi_w: floa
 
 
 def lyapunov(e: np.ndarray, gains: KinematicGains) -> float:
-    """Q_j of (34)."""
+    """Q_j of (34) [m²] for the error ``e`` (3,) [m, m, rad] and ``gains`` (K_y [1/m])."""
     return float(0.5 * (e[0] ** 2 + e[1] ** 2) + (1.0 - math.cos(e[2])) / gains.K_y)
 
 
 def lyapunov_rate_terms(e: np.ndarray, ref: Reference, w: float, gains: KinematicGains,
                         d: float, xi_w: float = 0.0) -> tuple[float, float]:
-    """(definite part ≤ 0, residual R) of V̇ under v = v_c, w = w_c (module docstring)."""
+    """(definite part ≤ 0, residual R) of V̇ (35) under v = v_c, w = w_c [m²/s] (module docstring).
+
+    The definite part is the Π of (38). ``e`` (3,) [m, m, rad]; ``ref`` the reference (v_r [m/s]);
+    ``w`` the robot's turn rate [rad/s]; ``gains`` K_x, K_y, K_θ, K_v; ``d`` [m]; ``xi_w`` [rad/s].
+    """
     kv = ref.v + gains.K_v
     definite = -gains.K_x * e[0] ** 2 - kv * gains.K_theta / gains.K_y * math.sin(e[2]) ** 2
     residual = -gains.K_v * e[1] * math.sin(e[2]) - d * w * e[1] - xi_w * math.sin(e[2]) / gains.K_y

@@ -29,7 +29,7 @@ def signed_peak(x: np.ndarray) -> float:
 
 
 def table2(e_x: np.ndarray, e_y: np.ndarray) -> dict[str, float]:
-    """Table 2 cells for one robot from its Task-2 error samples."""
+    """Table 2 cells for one robot from its Task-2 error samples ``e_x``, ``e_y`` (T,) [m]: signed overshoots and mean |e| [m]."""
     return {"overshoot_ex": signed_peak(e_x), "overshoot_ey": signed_peak(e_y),
             "mean_abs_ex": float(np.mean(np.abs(e_x))), "mean_abs_ey": float(np.mean(np.abs(e_y)))}
 

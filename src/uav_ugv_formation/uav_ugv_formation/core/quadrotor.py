@@ -194,6 +194,10 @@ class Pid:
         self.integral = 0.0
 
     def update(self, error: float, error_rate: float, dt: float) -> float:
+        """One step of the PID (48): K_p [e + (1/T_i) Σ e dt + T_d ė], the integral term clamped.
+
+        ``error`` e_k (the controlled unit), ``error_rate`` ė_k (per s), ``dt`` [s]. Returns u_k.
+        """
         g = self.gains
         out = g.kp * (error + g.td * error_rate)
         if math.isfinite(g.ti) and g.kp > 0.0:
@@ -256,7 +260,10 @@ class LeaderState:
 
 # ----------------------------------------------------------------- dynamics
 def rotor_speed_mix(inputs: np.ndarray, p: QuadrotorParams) -> float:
-    """Omega_r = -O1 + O2 - O3 + O4 from the inverted input map (O_i^2 clipped at 0)."""
+    """Omega_r = -O1 + O2 - O3 + O4 of (9) [rad/s] from the inverted input map (O_i^2 clipped at 0).
+
+    ``inputs`` (u_z [N], u_φ, u_θ, u_ψ [N m]) (4,); ``p`` the model (b, l, sigma).
+    """
     u_z, u_phi, u_theta, u_psi = (float(v) for v in inputs)
     total = u_z / p.b                    # sum O_i^2
     front = 0.5 * (total + u_psi / p.sigma)   # O1^2 + O2^2
@@ -269,7 +276,7 @@ def rotor_speed_mix(inputs: np.ndarray, p: QuadrotorParams) -> float:
 
 
 def thrust_direction(euler: np.ndarray) -> tuple[float, float, float]:
-    """(u_x, u_y, C_theta C_phi) = R e_z for Z-Y-X Euler angles."""
+    """(u_x, u_y, C_theta C_phi) = R e_z of (6)/(8) for Z-Y-X Euler angles ``euler`` (φ, θ, ψ) (3,) [rad]; unit vector."""
     phi, theta, psi = euler
     sphi, cphi = math.sin(phi), math.cos(phi)
     sth, cth = math.sin(theta), math.cos(theta)
@@ -279,10 +286,11 @@ def thrust_direction(euler: np.ndarray) -> tuple[float, float, float]:
 
 def state_derivative(s: np.ndarray, inputs: np.ndarray, omega_r: float,
                      p: QuadrotorParams) -> np.ndarray:
-    """d/dt of s = [x y z, xd yd zd, phi theta psi, phid thetad psid] by (8)-(9).
+    """d/dt of s = [x y z, xd yd zd, phi theta psi, phid thetad psid] by (6), i.e. (8)-(9).
 
-    Scalar maths on Python floats (the same IEEE doubles as numpy's, ~10x less
-    overhead for a 12-vector).
+    ``s`` (12,) [m, m/s, rad, rad/s]; ``inputs`` (u_z [N], u_φ, u_θ, u_ψ [N m]) (4,); ``omega_r`` Ω_r [rad/s]
+    of the gyroscopic term of (6)/(9); ``p`` the model. Returns (12,). Scalar maths on Python floats (the
+    same IEEE doubles as numpy's, ~10x less overhead for a 12-vector).
     """
     x = s.tolist()
     u_z, u_phi, u_theta, u_psi = inputs.tolist() if isinstance(inputs, np.ndarray) else inputs
@@ -301,7 +309,11 @@ def state_derivative(s: np.ndarray, inputs: np.ndarray, omega_r: float,
 
 def rk4_step(s: np.ndarray, inputs: np.ndarray, p: QuadrotorParams, h: float,
              om: float | None = None) -> np.ndarray:
-    """One RK4 step of length h with constant (ZOH) inputs (om: their rotor-speed mix, if known)."""
+    """One RK4 step of (8)-(9) of length ``h`` [s] with constant (ZOH) inputs; returns the new ``s`` (12,).
+
+    ``s`` (12,) the state of :func:`state_derivative`; ``inputs`` (4,) [N, N m]; ``p`` the model;
+    ``om``: their rotor-speed mix Ω_r [rad/s], if known (else computed).
+    """
     om = rotor_speed_mix(inputs, p) if om is None else om
     k1 = state_derivative(s, inputs, om, p)
     k2 = state_derivative(s + 0.5 * h * k1, inputs, om, p)
@@ -371,7 +383,11 @@ class QuadrotorLeader:
 
     def _attitude_reference(self, ref: ReferenceSample, u_z: float,
                             correction: np.ndarray) -> tuple[float, float]:
-        """Virtual inputs u_x, u_y and (47) -> (phi_r, theta_r), clipped to max_tilt."""
+        """Virtual inputs u_x, u_y and (47) -> (phi_r, theta_r) [rad], clipped to max_tilt.
+
+        ``ref``: the position reference sample [m, m/s, m/s²]; ``u_z``: thrust [N]; ``correction``: (2,) [m]
+        added to the position error (Remark 6.2's feedback).
+        """
         p, s, dt = self.params, self._s, self.dt
         acc_x = ref.acceleration[0] + self._pid["x"].update(
             ref.position[0] - s[0] + correction[0], ref.velocity[0] - s[3], dt)

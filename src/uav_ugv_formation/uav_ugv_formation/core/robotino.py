@@ -160,7 +160,7 @@ def resolve_model(name: str, wheel_radius: float = 0.0, center_to_wheel: float =
 
 
 def printed_matrix(center_to_wheel: float) -> np.ndarray:
-    """The matrix M (3, 3) of (53) exactly as printed, for a given L [m]."""
+    """The matrix M (3, 3) of (53) exactly as printed, for a given ``center_to_wheel`` L [m]."""
     c, s, L = math.cos(math.pi / 6), math.sin(math.pi / 6), center_to_wheel
     return np.array([[-2 * c / 3, 0.0, 2 * c / 3],
                      [2 * s / 3, -2.0 / 3.0, 2 * s / 3],
@@ -169,13 +169,13 @@ def printed_matrix(center_to_wheel: float) -> np.ndarray:
 
 def body_to_wheel_speeds(vx: float, vy: float, w: float,
                          geom: RobotinoGeometry = RobotinoGeometry()) -> np.ndarray:
-    """Eq. (53): wheel angular speeds (3,) [rad/s] for a body twist (v_x [m/s], v_y [m/s], w [rad/s])."""
+    """Eq. (53): wheel angular speeds (3,) [rad/s] for a body twist (``vx`` [m/s], ``vy`` [m/s], ``w`` [rad/s]); ``geom`` the wheels' radius, distance and angles."""
     return geom.inverse_kinematics_matrix() @ np.array([vx, vy, w], dtype=float) / geom.wheel_radius
 
 
 def wheel_speeds_to_body(phidot: Sequence[float],
                          geom: RobotinoGeometry = RobotinoGeometry()) -> tuple[float, float, float]:
-    """Forward kinematics: (v_x, v_y, w) [m/s, m/s, rad/s] = M R_w phid, phid (3,) [rad/s]."""
+    """Forward kinematics, the inverse of (53): (v_x, v_y, w) [m/s, m/s, rad/s] = M R_w phid, ``phidot`` (3,) [rad/s]; ``geom`` as in :func:`body_to_wheel_speeds`."""
     twist = geom.forward_kinematics_matrix() @ (geom.wheel_radius * np.asarray(phidot, dtype=float))
     return float(twist[0]), float(twist[1]), float(twist[2])
 

@@ -52,6 +52,10 @@ class TorqueGains:
 
 
 def switch(e_v: np.ndarray, gains: TorqueGains) -> np.ndarray:
+    """s(e_v) of (45): sign(e_v), or sat(e_v/φ) with ``gains.switching == "sat"``.
+
+    ``e_v`` (2,) [m/s, rad/s]; ``gains`` the loop's gains (switching mode, boundary φ). Returns (2,), unitless.
+    """
     if gains.switching == "sat":
         return np.clip(e_v / np.asarray(gains.boundary), -1.0, 1.0)
     return np.sign(e_v)
@@ -59,7 +63,13 @@ def switch(e_v: np.ndarray, gains: TorqueGains) -> np.ndarray:
 
 @dataclass
 class RobustTorqueController:
-    """Case 2 torque loop (45) for one robot; keeps v_c of the last step for v̇_c."""
+    """Case 2 torque loop (45) for one robot; keeps v_c of the last step for v̇_c.
+
+    Applied to the plant (12) it gives the closed loop (46). Its proof (Theorem 6.1): Q̃ = Q + ½ e_vᵀ M̄ e_v
+    (49), whose derivative (50) is, by (46) and the skew symmetry of V̄_m, (51)
+    Q̇ − e_vᵀ M̄ K₄ e_v + e_vᵀ τ̄_d − e_vᵀ γ·sign(e_v), bounded (52) by Q̇ − e_vᵀ M̄ K₄ e_v
+    when γ_i > |τ̄_d,i| (the sign of γ is the one this proof needs; module docstring).
+    """
 
     params: UGVParams
     model: FrictionDisturbance
@@ -67,6 +77,11 @@ class RobustTorqueController:
     _last_vc: Optional[np.ndarray] = field(default=None, repr=False)
 
     def vc_dot(self, v_c: np.ndarray, dt: float) -> np.ndarray:
+        """v̇_c of (42)-(43) as the robot can know it: the backward difference of the commands.
+
+        ``v_c`` (2,) [m/s, rad/s], ``dt`` [s] since the last command. Returns (v_c − v_c,prev)/dt (2,)
+        [m/s², rad/s²], clipped to ``vc_dot_max``; zero on the first call or for dt <= 0.
+        """
         if self._last_vc is None or dt <= 0.0:
             rate = np.zeros(2)
         else:
@@ -76,7 +91,12 @@ class RobustTorqueController:
         return rate
 
     def generalized_force(self, v_c: np.ndarray, v: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """(B̄τ, e_v) for command v_c = (v_c, w_c) and measured v = (v, w)."""
+        """(B̄τ, e_v) of (45) for command ``v_c`` = (v_c, w_c) and measured ``v`` = (v, w), each (2,) [m/s, rad/s].
+
+        e_v = v_c − v (39); f = M̄ v̇_c + V̄_m v_c + F̄(v) (41); the auxiliary input u = v̇_c + K₄ e_v (44)
+        enters as in the computed torque (14): B̄τ = M̄ u + V̄_m v_c + F̄(v) + γ·s(e_v). ``dt`` [s] since the
+        last command (for v̇_c). Returns B̄τ (2,) [N, N m] and e_v (2,).
+        """
         v_c = np.asarray(v_c, dtype=float)
         v = np.asarray(v, dtype=float)
         M = self.params.M
@@ -86,7 +106,7 @@ class RobustTorqueController:
         return force, e_v
 
     def torques(self, v_c: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
-        """Wheel torques (τ_R, τ_L) of (45)."""
+        """Wheel torques (τ_R, τ_L) (2,) [N m] of (45) for command ``v_c`` and measured ``v`` (2,) [m/s, rad/s], ``dt`` [s] since the last command."""
         force, _ = self.generalized_force(v_c, v, dt)
         return self.params.B_inv @ force
 
@@ -99,6 +119,10 @@ class VelocityServo:
     K_s: tuple[float, float] = (1.5, 1.5)
 
     def generalized_force(self, v_c: np.ndarray, v: np.ndarray, dt: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(B̄τ, e_v) of Case 1: (14) with u = K_s e_v and no model terms, B̄τ = M̄ K_s (v_c − v).
+
+        ``v_c``, ``v`` (2,) [m/s, rad/s]; ``dt`` unused (same signature as the Case 2 loop). Returns (2,) [N, N m], (2,).
+        """
         e_v = np.asarray(v_c, dtype=float) - np.asarray(v, dtype=float)
         return self.params.M @ (np.asarray(self.K_s) * e_v), e_v
 

@@ -30,6 +30,7 @@ J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 def rot(psi: float) -> np.ndarray:
+    """The planar part of R_q^w of (26): rotation (2, 2) by the leader's yaw ``psi`` [rad]."""
     c, s = math.cos(psi), math.sin(psi)
     return np.array([[c, -s], [s, c]])
 
@@ -60,7 +61,9 @@ class TvfReference:
 def tvf_reference(leader: LeaderPlanar, o: np.ndarray, o_dot: np.ndarray, o_ddot: np.ndarray) -> TvfReference:
     """p_jr, ṗ_jr, p̈_jr of (25) from the offset EFDs(δ_j, t) of (27) and its time derivatives.
 
-    Use ``DynamicEFD.offset_derivatives(δ_j, t)`` (or a broadcast shape sample) for o, ȯ, ö.
+    ``leader`` the leader's planar state (p_q [m], ψ_q [rad] and derivatives); ``o``, ``o_dot``,
+    ``o_ddot`` (2,) [m, m/s, m/s²]: use ``DynamicEFD.offset_derivatives(δ_j, t)`` (or a broadcast
+    shape sample). Returns positions, velocities and accelerations [m, m/s, m/s²], each (2,).
     """
     r = rot(leader.psi)
     rj = r @ J
@@ -72,7 +75,10 @@ def tvf_reference(leader: LeaderPlanar, o: np.ndarray, o_dot: np.ndarray, o_ddot
 
 
 def to_reference(ref: TvfReference, theta_prev: float) -> Reference:
-    """Heading and turn rate of the TVF reference (θ_jr after (25))."""
+    """Heading and turn rate of the TVF reference (θ_jr after (25)), by (18).
+
+    ``ref`` from :func:`tvf_reference`; ``theta_prev`` the last heading [rad].
+    """
     theta, w = heading_from_velocity(ref.p_dot, ref.p_ddot, theta_prev)
     return Reference(ref.p, ref.p_dot, theta, w)
 

@@ -56,7 +56,7 @@ class UGVParams:
         return np.linalg.inv(self.B)
 
     def V_m(self, w: float) -> np.ndarray:
-        """V̄_m(θ̇) of (12)."""
+        """V̄_m(θ̇) of (12), (2, 2) [kg m/s, kg m²/s terms], for the turn rate ``w`` [rad/s]."""
         k = self.m_c * self.d * w
         return np.array([[0.0, -k], [k, 0.0]])
 
@@ -74,6 +74,7 @@ class FrictionDisturbance:
     disturbance: bool = True
 
     def friction(self, v: np.ndarray | float, w: np.ndarray | float) -> np.ndarray:
+        """F̄ of Sec. 7.1, (δ 0.1 v, (1 − δ) 0.12 w) [N, N m], for ``v`` [m/s] and ``w`` [rad/s] (scalars or arrays of one shape); shape (2,) or (2, ...)."""
         return np.array([self.delta * self.friction_v * v, (1.0 - self.delta) * self.friction_w * w])
 
 
@@ -91,7 +92,7 @@ def kinematics(q: np.ndarray, v: np.ndarray, w: np.ndarray, d: np.ndarray,
 
 @dataclass
 class UGVPlant:
-    """N robots' dynamics (11)-(13); ``state`` rows are (x, y, θ, v, w)."""
+    """N robots' dynamics (11)-(13); ``state`` rows are (x, y, θ, v, w): the posture q_j of (10) [m, m, rad] and v_j [m/s, rad/s]."""
 
     params: list[UGVParams]
     effects: list[FrictionDisturbance]
@@ -118,7 +119,7 @@ class UGVPlant:
         return len(self.params)
 
     def disturbances(self, times: np.ndarray) -> np.ndarray:
-        """τ̄_d at several times for all robots, (len(times), N, 2) (one vectorised evaluation)."""
+        """τ̄_d of Sec. 7.1 [N, N m] at ``times`` (T,) [s] for all robots, (T, N, 2) (one vectorised evaluation)."""
         t = np.asarray(times, dtype=float)[:, None]
         dl = self._delta[None, :]
         out = np.empty((t.shape[0], self.n, 2))
@@ -127,7 +128,11 @@ class UGVPlant:
         return out * self._dist[None, :, None]
 
     def derivatives(self, state: np.ndarray, force: np.ndarray, tau_d: np.ndarray) -> np.ndarray:
-        """ṡ for all robots given generalised force B̄τ (N, 2) and τ̄_d (N, 2) at that time."""
+        """ṡ by (11) and (13) for all robots; returns (N, 5).
+
+        ``state`` (N, 5) rows (x, y, θ, v, w) [m, m, rad, m/s, rad/s]; ``force`` the generalised force B̄τ
+        (N, 2) [N, N m]; ``tau_d`` τ̄_d (N, 2) [N, N m] at that time.
+        """
         v, w = state[:, 3], state[:, 4]
         out = kinematics(state, v, w, self._d, np.empty_like(state))   # (11)
         # (12): M̄ v̇ = B̄τ − V̄_m v − F̄ − τ̄_d, V̄_m v = (−m_c d w², m_c d v w)
@@ -136,7 +141,7 @@ class UGVPlant:
         return out
 
     def step(self, tau: np.ndarray, dt: float, substeps: int = 4) -> np.ndarray:
-        """Advance dt with wheel torques τ = (τ_R, τ_L) per robot held constant (RK4 sub-steps)."""
+        """Advance (13) by ``dt`` [s] with wheel torques ``tau`` (N, 2) = (τ_R, τ_L) [N m] per robot held constant, in ``substeps`` RK4 sub-steps; returns ``state`` (N, 5)."""
         force = np.einsum("nij,nj->ni", self._B, np.asarray(tau, dtype=float).reshape(self.n, 2))
         h = dt / substeps
         s, t = self.state, self.t
