@@ -78,3 +78,16 @@ def test_format_table2_prints_ours_beside_the_paper():
     assert row.split("|")[3].split() == ["-0.076", "0.23"]
     bare = next(line for line in format_table2(ours, ["ugv1"], with_paper=False).splitlines() if "mean_abs_ex" in line)
     assert bare.split("|")[1].split() == ["0.009", "-"]
+
+
+def test_format_table2_layout_exactly():
+    ours = {2: [{"overshoot_ex": 0.0825, "overshoot_ey": -0.0762, "mean_abs_ex": 0.0088, "mean_abs_ey": 0.0052}],
+            5: [{"overshoot_ex": 1.0, "overshoot_ey": 2.0, "mean_abs_ex": 3.0, "mean_abs_ey": 4.0}]}
+    lines = format_table2(ours, ["ugv1"]).splitlines()
+    assert lines[0] == "Case 2 |            ugv1"
+    assert lines[1] == " " * 22 + " |    ours   paper"
+    assert lines[2] == "  overshoot_ex         |   0.083    0.32"      # paper Case 2, R1: 0.32
+    # a case the paper does not have prints "-" for the paper's value
+    assert lines[6] == "Case 5 |            ugv1"
+    assert lines[8] == "  overshoot_ex         |   1.000       -"
+    assert len(lines) == 2 * (2 + len(TABLE2_ROWS))

@@ -120,3 +120,15 @@ def test_rk4_step_equals_an_adaptive_integration_of_13(disturbed):
         ref = solve_ivp(rhs_13, (0.6, 0.6 + steps * dt), s0[j], args=(*tau[j], delta, disturbed), method="DOP853",
                         rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(pl.state[j], ref.y[:, -1], rtol=0, atol=1e-10)
+
+
+def test_step_default_is_four_rk4_substeps():
+    # the default the simulator and the graph share (Table 2 depends on it): four RK4 sub-steps per dt
+    s0 = np.array([[1.0, 2.0, 0.4, 1.2, 0.3], [0.0, -1.0, -2.0, -0.4, -0.8]])
+    tau = np.array([[0.9, -0.2], [-0.3, 0.5]])
+    a, b, c = plant(s0), plant(s0), plant(s0)
+    a.step(tau, 0.05)
+    b.step(tau, 0.05, substeps=4)
+    c.step(tau, 0.05, substeps=5)
+    np.testing.assert_array_equal(a.state, b.state)
+    assert np.max(np.abs(a.state - c.state)) > 0.0
