@@ -124,3 +124,42 @@ def test_pid_48_by_hand():
     for _ in range(5):
         assert p_only.update(1.5, -1.0, dt) == pytest.approx(3.0 * (1.5 - 0.2))
     assert p_only.integral == 0.0
+
+
+@pytest.mark.parametrize("psi", [0.0, 0.8, -2.6])
+def test_attitude_reference_47_tilts_the_thrust_onto_u_x_u_y(psi):
+    # (47) inverts (8): with (φ_r, θ_r) the horizontal part of R e_z is (u_x, u_y) = M a / u_z. Position PIDs
+    # off (k_p = 0), so a is the reference acceleration; a tilt large enough that φ_r is far from 0, where
+    # the 1/cos φ_r of (47) matters, and inside max_tilt.
+    from uav_ugv_formation.core.leader_reference import TABLE1_CONFIG, LeaderReference, ReferenceSample
+    from uav_ugv_formation.core.quadrotor import QuadrotorGains, QuadrotorLeader
+    gains = QuadrotorGains(x=PidGains(kp=0.0), y=PidGains(kp=0.0), max_tilt=1.2)
+    leader = QuadrotorLeader(LeaderReference.from_config(TABLE1_CONFIG), QuadrotorParams(), gains)
+    leader._s[8] = psi
+    p = leader.params
+    u_z = p.mass * p.g * 1.3
+    acc = np.array([4.0, -6.0, 0.0])
+    sample = ReferenceSample(0.0, leader._s[0:3].copy(), np.zeros(3), acc, psi, 0.0, 0.0)
+    phi_r, theta_r = leader._attitude_reference(sample, u_z, np.zeros(2))
+    assert abs(phi_r) > 0.3
+    ux, uy, _ = thrust_direction(np.array([phi_r, theta_r, psi]))
+    np.testing.assert_allclose([ux, uy], p.mass * acc[:2] / u_z, rtol=1e-12, atol=1e-14)
+
+
+def test_rk4_step_uses_the_rotor_mix_it_is_given():
+    u = inputs_of(ROTORS, QuadrotorParams())
+    s = STATE.copy()
+    s[9:11] = [2.0, -3.0]                              # body rates large enough for the gyroscopic term
+    p = QuadrotorParams()
+    given = rk4_step(s, u, p, 0.01, 0.0)
+    assert np.max(np.abs(given - rk4_step(s, u, p, 0.01))) > 1e-9
+    np.testing.assert_array_equal(given, rk4_step(s, u, replace(p, Jr=0.0), 0.01))
+
+
+def test_pid_48_gain_below_one_and_zero_gain():
+    pid = Pid(PidGains(kp=0.5, ti=2.0, i_limit=10.0))
+    pid.update(1.0, 0.0, 0.1)
+    assert pid.update(1.0, 0.0, 0.1) == pytest.approx(0.5 * 1.0 + 0.5 / 2.0 * 0.2)
+    # k_p = 0: no output and no integral (the bound i_limit T_i / k_p would divide by zero)
+    off = Pid(PidGains(kp=0.0, ti=2.0, i_limit=1.0))
+    assert off.update(1.0, 1.0, 0.1) == 0.0 and off.integral == 0.0
