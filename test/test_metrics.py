@@ -91,3 +91,7 @@ def test_format_table2_layout_exactly():
     assert lines[6] == "Case 5 |            ugv1"
     assert lines[8] == "  overshoot_ex         |   1.000       -"
     assert len(lines) == 2 * (2 + len(TABLE2_ROWS))
+    # several robots: one column each, side by side
+    three = format_table2({2: ours[2] * 3}, ["ugv1", "ugv2", "ugv3"]).splitlines()
+    assert three[0] == "Case 2" + "".join(f" | {n:>15s}" for n in ("ugv1", "ugv2", "ugv3"))
+    assert three[1] == " " * 22 + " |    ours   paper" * 3
