@@ -16,7 +16,8 @@ module of killed / survived / timeout / suspicious / no tests, from mutmut's own
 and the survivors counted by function. The score is (killed + timeout) / (killed + survived +
 timeout + suspicious + no tests): a mutant no test runs counts as not killed.
 ``--physics`` (or ``--functions``) mutates only the functions of :data:`PHYSICS` (and counts only
-them); ``--resume`` after a stopped run tests only the mutants still undecided. ``--survivors FILE`` writes the diff of every surviving mutant (``mutmut show``) for review.
+them); ``--resume`` after a stopped run tests only the mutants still undecided;
+``--retest-survivors`` retests only the survivors, with test/ taken afresh (after adding tests). ``--survivors FILE`` writes the diff of every surviving mutant (``mutmut show``) for review.
 Prints figures; asserts nothing. mutmut is pinned in bench/requirements-mutation.txt and is not a
 dependency of the project or of CI.
 """
@@ -119,13 +120,26 @@ def _selected(key: str, patterns: list[str] | None) -> bool:
     return patterns is None or any(fnmatch.fnmatch(key, p) for p in patterns)
 
 
-def unchecked(workdir: Path, patterns: list[str] | None) -> list[str]:
-    """The mutants of ``patterns`` that mutmut has not decided yet (to resume a stopped run)."""
+def unchecked(workdir: Path, patterns: list[str] | None, status: str = "not checked") -> list[str]:
+    """The mutants of ``patterns`` with this status (undecided: to resume a stopped run; survived: to retest)."""
     out = []
     for meta in sorted((workdir / "mutants" / "src").rglob("*.py.meta")):
         codes = json.loads(meta.read_text())["exit_code_by_key"]
-        out += [k for k, c in codes.items() if c is None and _selected(k, patterns)]
+        out += [k for k, c in codes.items() if _status(c) == status and _selected(k, patterns)]
     return out
+
+
+def refresh_tests(workdir: Path, tests_rev: str | None) -> None:
+    """Replace the scratch project's test/ (and mutmut's copy of it) by the tests of REV or the working tree."""
+    for dst in (workdir, workdir / "mutants"):
+        shutil.rmtree(dst / "test", ignore_errors=True)
+        if tests_rev is None:
+            shutil.copytree(REPO / "test", dst / "test", ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            blob = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", tests_rev, "test"],
+                                  check=True, capture_output=True).stdout
+            with tarfile.open(fileobj=BytesIO(blob)) as tar:
+                tar.extractall(dst, filter="data")
 
 
 def summarise(workdir: Path, patterns: list[str] | None = None) -> dict:
@@ -180,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--physics", action="store_true", help="--functions of the physics preset (PHYSICS)")
     ap.add_argument("--resume", action="store_true",
                     help="keep DIR and test only the mutants not decided yet (after a stopped run)")
+    ap.add_argument("--retest-survivors", action="store_true",
+                    help="keep DIR, take test/ afresh (REV or the working tree) and retest only the survivors "
+                         "(mutmut collects the new tests' coverage first)")
     ap.add_argument("--summary-only", action="store_true", help="only summarise an existing DIR")
     ap.add_argument("--survivors", type=Path, default=None, help="write the diff of every survivor here")
     ap.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
@@ -192,7 +209,11 @@ def main(argv: list[str] | None = None) -> int:
     wall = None
     if not args.summary_only:
         names = patterns or []
-        if args.resume and workdir.exists():
+        if args.retest_survivors and workdir.exists():
+            names = unchecked(workdir, patterns, "survived")
+            refresh_tests(workdir, args.tests_rev)
+            print(f"mutation: retesting {len(names)} survivors in {workdir} with fresh tests", flush=True)
+        elif args.resume and workdir.exists():
             names = unchecked(workdir, patterns)
             print(f"mutation: resuming {len(names)} undecided mutants in {workdir}", flush=True)
         else:
@@ -200,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mutation: {len(modules)} modules, {len(present)} test files, in {workdir}", flush=True)
         t0 = time.monotonic()
         proc = None
-        if names or not args.resume:
+        if names or not (args.resume or args.retest_survivors):
             proc = subprocess.run([sys.executable, "-m", "mutmut", "run", "--max-children", str(args.max_children),
                                    *names], cwd=workdir, env=_env(), stdout=subprocess.DEVNULL,
                                   stderr=subprocess.PIPE, text=True)
