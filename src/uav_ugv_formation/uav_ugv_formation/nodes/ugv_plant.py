@@ -239,7 +239,8 @@ class UgvPlant(GraphNode):
         commands = self.gate.applied(now)
         stale = set(np.flatnonzero(~self.gate.fresh(now)).tolist())
         for j in stale - self.stale_robots:
-            self.get_logger().warning(f"{self.names[j]}: no command for {self.gate.max_age_ns * 1e-9:g} s: zero "
+            self.get_logger().warning(f"{self.names[j]}: no command within command_max_age_s "
+                                      f"({self.gate.max_age_ns * 1e-9:g} s): zero "
                                       + ("torques" if self.case1_servo is None else "velocity set-point"))
         for j in self.stale_robots - stale:
             self.get_logger().info(f"{self.names[j]}: commanded again")
