@@ -4,8 +4,9 @@ From ``/<robot>/tracking`` (required), ``/<robot>/odom``, ``/<robot>/wheel_torqu
 ``/leader/state`` and ``/formation/shape`` (optional; their figures and
 numbers are skipped when absent):
 
-* Table 2 per robot over Task 2 (tracking.phase == PHASE_TVF, steps held at
-  zero for a stale leader or invalid odometry left out, as in the run summary), with
+* Table 2 per robot over Task 2 (tracking.phase == PHASE_TVF; steps held at
+  zero for a stale leader or invalid odometry, and the re-entry ramp after them,
+  left out, as in the run summary), with
   :func:`core.metrics.table2`, printed beside the paper's values;
 * the deployment switch time: stamp of the first PHASE_TVF tracking message
   minus the stamp of the first PHASE_DEPLOYMENT one (also from the bag start);
@@ -130,8 +131,9 @@ def load(bag: Bag) -> RunData:
             rows[(kind, r)].append((_t(d.header.stamp), d.phase, d.e_x, d.e_y, d.e_theta, d.h_value, d.curve_distance,
                                     d.pose.x, d.pose.y, d.pose.theta, d.reference_pose.x, d.reference_pose.y,
                                     d.reference_pose.theta, d.reference_v, d.reference_w, d.v_c, d.w_c,
-                                    # held at zero (#13): no reference to compare with, left out of Table 2
-                                    float(getattr(d, "leader_stale", False) or getattr(d, "odom_invalid", False))))
+                                    # held at zero or ramping back in (#13): left out of Table 2, as in the summary
+                                    float(getattr(d, "leader_stale", False) or getattr(d, "odom_invalid", False)
+                                          or getattr(d, "reentry_scale", 1.0) < 1.0)))
         elif kind == "odom":
             p, tw = d.pose.pose, d.twist.twist
             rows[(kind, r)].append((_t(d.header.stamp), p.position.x, p.position.y, _yaw(p.orientation),

@@ -15,6 +15,17 @@ reference is in :mod:`kinematic` ((31)-(32) reduce to (24) there).
 
 δ_j: at the task switch each robot gets the curve parameter of the curve
 point nearest to it, in the leader frame (Fig. 8).
+
+A leader state older (or newer) than the robot's step by τ is carried to the
+step's time before (25) is evaluated (:meth:`LeaderPlanar.extrapolated`,
+constant acceleration and yaw acceleration). In lockstep τ = 0 (the state is
+used as it is, bit for bit) except while the leader is silent and not yet
+stale (τ <= ``leader_hold_s``); in realtime the leader's and the robot's
+messages are never of the same instant. Without it, a silent leader's frozen
+position with its 5.7 m/s velocity made a reference that stood still while
+claiming to move: the robots overran it, turned round (a yaw rate of 4.5 rad/s
+when the hold began) and came back from the hold facing 2 rad off, which the
+saturated law in realtime did not recover from (errors of 44 m).
 """
 from __future__ import annotations
 
@@ -44,6 +55,15 @@ class LeaderPlanar:
     psi: float             # ψ_q [rad]
     psi_dot: float         # [rad/s]
     psi_ddot: float        # [rad/s²]
+
+    def extrapolated(self, tau: float) -> "LeaderPlanar":
+        """The state tau [s] later (earlier if negative) at constant p̈ and ψ̈; tau = 0 returns self."""
+        if tau == 0.0:
+            return self
+        return LeaderPlanar(self.p + self.p_dot * tau + 0.5 * self.p_ddot * tau * tau,
+                            self.p_dot + self.p_ddot * tau, self.p_ddot,
+                            self.psi + self.psi_dot * tau + 0.5 * self.psi_ddot * tau * tau,
+                            self.psi_dot + self.psi_ddot * tau, self.psi_ddot)
 
 
 @dataclass(frozen=True)

@@ -28,11 +28,15 @@ it stopped when the leader is back.
 At the end (PHASE_DONE) it writes the run summary (Table 2 from the robots'
 tracking states over Task 2, switch time, final distances, δ_j, ``diverged``)
 to ``summary_path`` if set, in the layout of the batch simulator's JSON, then
-exits 0 after ``linger_s``. Table 2 leaves out the samples a robot was held
-at zero (``leader_stale`` or ``odom_invalid``: they have no reference to be
-compared with); the summary counts them per robot (``held_samples``), with the
-samples where the command saturated (``saturated_samples``) and the mission
-time held (``tvf.held_s``).
+exits 0 after ``linger_s``. Table 2 (and so the ``tvf.max_error_m`` bound)
+leaves out the samples a robot was held at zero (``leader_stale`` or
+``odom_invalid``: no reference to be compared with) and those of the re-entry
+ramp after a hold (``reentry_scale`` < 1: the robot is coming back from where
+the hold left it, 4-7 m from its slot after a 3 s leader pause at 5.7 m/s,
+which measures the fault, not the tracking); the summary counts them per
+robot (``held_samples``, ``reentry_samples``), with the samples where the
+command saturated (``saturated_samples``) and the mission time held
+(``tvf.held_s``).
 """
 from __future__ import annotations
 
@@ -82,6 +86,7 @@ class ShapeBroadcaster(GraphNode):
         self.names = list(sc.robot_names)
         self.errors: dict[str, dict[int, tuple[float, float]]] = {n: {} for n in self.names}
         self.held: dict[str, set[int]] = {n: set() for n in self.names}
+        self.reentering: dict[str, set[int]] = {n: set() for n in self.names}
         self.saturated: dict[str, set[int]] = {n: set() for n in self.names}
         self.positions: dict[str, np.ndarray] = {}             # last usable position per robot
         self.done_at: Optional[float] = None
@@ -111,10 +116,11 @@ class ShapeBroadcaster(GraphNode):
         if msg.phase != PHASE_TVF:
             return
         k = self.clock.step_of(msg.header.stamp)     # keyed by step: resent duplicates count once
-        if msg.leader_stale or msg.odom_invalid:
-            self.held[name].add(k)
+        if msg.leader_stale or msg.odom_invalid or msg.reentry_scale < 1.0:
+            (self.held if msg.reentry_scale == 0.0 or msg.leader_stale or msg.odom_invalid
+             else self.reentering)[name].add(k)
             self.errors[name].pop(k, None)
-        elif k not in self.held[name]:
+        elif k not in self.held[name] and k not in self.reentering[name]:
             self.errors[name][k] = (msg.e_x, msg.e_y)
         if msg.saturated:
             self.saturated[name].add(k)
@@ -167,7 +173,8 @@ class ShapeBroadcaster(GraphNode):
         for n in self.names:
             e = np.array([self.errors[n][k] for k in sorted(self.errors[n])] or [(np.nan, np.nan)])
             rows.append({**table2(e[:, 0], e[:, 1]), "samples": len(self.errors[n]),
-                         "held_samples": len(self.held[n]), "saturated_samples": len(self.saturated[n])})
+                         "held_samples": len(self.held[n]), "reentry_samples": len(self.reentering[n]),
+                         "saturated_samples": len(self.saturated[n])})
         s = run_summary(self.sc, core.ipf, core.t_switch, core.switched_by, core.deltas, core.final_distance, rows)
         s["tvf"]["held_s"] = core.held_s
         return {**s, "source": "ros_graph"}

@@ -19,10 +19,9 @@ Faults, each with a zero command (and the re-entry ramp of
 
 * leader state older than ``leader_hold_s`` (simulated time; in realtime also
   a shape that old): stale, ``tracking.leader_stale`` is true; fresh messages
-  resume control. A fresh leader state is used as it is, not extrapolated
-  to the step's time: a paused leader froze where it was, and carrying it on
-  for ``leader_hold_s`` put the robots 2.5 m further ahead of it (errors up to
-  6.5 m at the return instead of 2.5 m);
+  resume control. A fresh leader state not of this very step is carried to
+  the step's time first (``core.tvf.LeaderPlanar.extrapolated``: a frozen
+  leader made the robots overrun and turn round before the hold);
 * odometry non-finite or out of range (``ros.checks.odometry_problem``):
   ``tracking.odom_invalid`` is true, pose and errors are the last valid ones;
   logged once per second with the count. In lockstep a usable odometry of the
@@ -110,7 +109,8 @@ class FormationController(GraphNode):
         odom_ok = view.usable(ODOM)
         if odom_ok and shape_ok:
             q, vel = odometry_state(view.msg(ODOM))
-            out = self.core.step(q, leader_planar(view.msg(LEADER)) if fresh else None, shape)
+            leader = leader_planar(view.msg(LEADER)).extrapolated(view.age_s(LEADER)) if fresh else None
+            out = self.core.step(q, leader, shape)
             self.core.advance(self.sc.dt)
             self.last_out, self.last_q, self.last_vel = out, q, vel
         else:

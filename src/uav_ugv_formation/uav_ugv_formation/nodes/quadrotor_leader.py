@@ -27,8 +27,9 @@ Realtime (``mode: realtime``): a timer of period dt on the node's clock (the
 plant's ``/clock`` under ``use_sim_time``, the wall clock on real robots, where
 no plant runs) advances the leader by one dt per tick (never more: after a
 pause it goes on from the state it had), tracking the Task-2 time
-extrapolated from the latest shape, and publishes the state stamped with the
-current time.
+extrapolated from the latest shape (not when that shape is older than
+``shape_max_age_s``, 0.5 s: then its own Task-2 time), and publishes the state
+stamped with the current time.
 
 Remark 6.2 (parameter ``remark_6_2``, off by default; the scenario's
 ``leader.remark_6_2`` enables it too): the leader adds k·Σ_j e_j|e_j| of the
@@ -63,6 +64,8 @@ class QuadrotorLeaderNode(GraphNode):
         self.declare_parameter("frame_id", "map")
         self.declare_parameter("remark_6_2", False)
         self.declare_parameter("resend_s", 0.25)
+        self.declare_parameter("shape_max_age_s", 0.5)
+        self.shape_max_age = float(self.get_parameter("shape_max_age_s").value)
         self.frame = str(self.get_parameter("frame_id").value)
         self.resend_ns = int(float(self.get_parameter("resend_s").value) * 1e9)
         self.sent_k = -1                # step of the last published state, and when (steady ns)
@@ -131,7 +134,9 @@ class QuadrotorLeaderNode(GraphNode):
             else:
                 self._resume(shape, "first shape")
                 age = (view.stamp_ns - stamp_ns(shape.header.stamp)) * 1e-9
-                t_task = max(0.0, shape.task_time + age + dt)
+                # a shape older than shape_max_age_s is not extrapolated: after a pause the first tick can
+                # come before the shapes queued meanwhile (2.6 s old: a 13 m jump of the reference for a tick)
+                t_task = max(0.0, shape.task_time + (age if age <= self.shape_max_age else 0.0) + dt)
             self.stepped = True
             state = self.leader.step(t_task, self.feedback())
             self.k += 1
