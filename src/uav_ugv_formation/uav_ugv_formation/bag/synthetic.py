@@ -116,7 +116,9 @@ def step_messages(sc: Scenario, res: SimulationResult, k: int) -> list[tuple[str
                 "pose": {"x": g["x"], "y": g["y"], "theta": g["theta"]},
                 "e_x": g["e_x"], "e_y": g["e_y"], "e_theta": g["e_theta"], "v_c": g["v_c"], "w_c": g["w_c"],
                 "e_v": g["v_c"] - g["v"], "e_w": g["w_c"] - g["w"], "h_value": g["h"],
-                "curve_distance": g["curve_distance"], "delta": delta, "lyapunov": g["lyapunov"]}),
+                "curve_distance": g["curve_distance"], "delta": delta, "lyapunov": g["lyapunov"],
+                # #13: never held; v_c_unsat = v_c while the limits do not bind (they never do on Sec. 7.1)
+                "v_c_unsat": g["v_c"], "w_c_unsat": g["w_c"], "reentry_scale": 1.0}),
             (graph.robot_topic(name, graph.WHEEL_TORQUES), graph.TYPES[graph.WHEEL_TORQUES], {
                 "header": {"stamp": stamp(t), "frame_id": f"{name}/base_link"},
                 "tau_right": g["tau_r"], "tau_left": g["tau_l"], "tau_v": tau_v, "tau_w": tau_w}),
