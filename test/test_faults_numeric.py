@@ -421,7 +421,7 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
                       f"{level:.2f} m {t_back:.2f} s after return (before the pause: p95 {np.percentile(pre, 95):.3f} m), "
                       f"max |v_c| {max(abs(m.twist.linear.x) for m in cmds):.2f}, "
                       f"|w_c| {max(abs(m.twist.angular.z) for m in cmds):.2f}")
-        # lockstep: within 5 s (measured 1.0-2.5 s); realtime on a loaded machine: 8 s (measured 0.9-6.6 s)
+        # lockstep: within 5 s (measured 1.0-2.5 s); realtime on a loaded machine: 8 s (measured 0.9-7.1 s)
         assert t_back <= (5.0 if mode == "lockstep" else 8.0), report[-1]
         if mode == "lockstep":        # and it stays there (realtime on this loaded machine has 0.3 m spikes anyway)
             window = (t >= t_ret + 5.0) & (t <= t_ret + 8.0) & fresh
