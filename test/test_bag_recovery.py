@@ -219,7 +219,8 @@ def test_a_cut_bags_report_names_its_case_from_the_open_time_record(tmp_path):
     w.add_topic("/ugv1/tracking", graph.TYPES[graph.TRACKING])
     for i in range(40):
         w.write("/ugv1/tracking", i * 20_000_000, ts.serialize(graph.TYPES[graph.TRACKING], {
-            "header": {"stamp": {"sec": 0, "nanosec": i * 20_000_000}}, "phase": 1 + (i >= 20), "e_x": 0.01 * i}))
+            "header": {"stamp": {"sec": 0, "nanosec": i * 20_000_000}}, "phase": 1 + (i >= 20), "e_x": 0.01 * i,
+            "reentry_scale": 1.0}))               # not held, not ramping back in (#13): every sample counts
     w.flush()                                 # then the recorder dies: no summary, no footer, no metadata.yaml
     env = dict(os.environ, PYTHONPATH=str(PKG))
     p = subprocess.run([sys.executable, "-m", "uav_ugv_formation.bag.report", str(tmp_path / "b"), "--out",

@@ -198,7 +198,7 @@ def _types_from_full_text(msgtype: str, text: str) -> dict:
         name = parts[i].strip()
         if name.count("/") == 1:
             name = name.replace("/", "/msg/")
-        if name not in known:
+        if name not in typestore().types:
             types.update(get_types_from_msg(parts[i + 1], name))
     return types
 
