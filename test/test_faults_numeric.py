@@ -291,7 +291,9 @@ def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=90
     box = {}
     probe = Probe(env, list(robots), extra=(lambda node: box.setdefault("inj", inject(node))) if inject else None)
     try:
-        with graph(config, tmp_path / "run", env, "--mode", mode) as (proc, lines):
+        # the injector is a second publisher on a graph topic: named to the supervisor, so it is no fault
+        allow = ("--allow-publisher", "/fault_probe") if inject else ()
+        with graph(config, tmp_path / "run", env, "--mode", mode, *allow) as (proc, lines):
             if during is not None:
                 during(lines, probe)
             proc.wait(timeout)
@@ -578,7 +580,8 @@ def test_plant_refuses_stale_future_and_nonfinite_commands(tmp_path, mode):
 
 
 def test_graph_run_beyond_the_error_bound_fails_as_diverged(tmp_path):
-    """The broadcaster's summary carries ``diverged``; run_scenario.sh prints the reasons, no Table 2, exit 6."""
+    """The broadcaster's summary carries ``diverged``; run_scenario.sh (the supervisor) prints the reasons, no
+    Table 2, exit 6."""
     require_graph()
     cfg = copy.deepcopy(BASE)
     cfg["deployment"]["tolerance_m"] = 0.5
@@ -591,5 +594,7 @@ def test_graph_run_beyond_the_error_bound_fails_as_diverged(tmp_path):
     assert "overshoot_ex" not in p.stdout
     batch = simulate(load_scenario(path)).summary()
     assert batch["diverged"] and _summary(tmp_path)["diverged"] == batch["diverged"]
-    lines = [line for line in p.stderr.splitlines() if line.startswith("[run] diverged: ")]
-    assert lines == [f"[run] diverged: {r}" for r in batch["diverged"]], p.stderr[-2000:]
+    assert "diverged: no Table 2" in p.stdout, p.stdout[-2000:]
+    # the supervisor's verdict: one line per reason (core.status.summary_verdict), in the summary's order
+    lines = [line for line in p.stderr.splitlines() if line.startswith("[run] DIVERGED (exit 6): diverged: ")]
+    assert lines == [f"[run] DIVERGED (exit 6): diverged: {r}" for r in batch["diverged"]], p.stderr[-2000:]

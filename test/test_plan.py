@@ -197,3 +197,11 @@ def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
     assert order.read_text().split() == ["graph", "graph", "bridge", "bridge", "robots", "recorder"]
     for p in procs:
         assert p.returncode == 0 and p.cpu_s is not None and p.cpu_s > 0 and p.wall_s > 0, p
+
+
+def test_allow_publisher_takes_fully_qualified_node_names():
+    opts = run_scenario.parse_args([str(EXP2), "--allow-publisher", "/fault_probe", "--allow-publisher", "/ns/tool"])
+    assert opts.allow_publishers == ("/fault_probe", "/ns/tool")
+    assert run_scenario.parse_args([str(EXP2)]).allow_publishers == ()
+    with pytest.raises(run_scenario.UsageError, match="--allow-publisher takes a fully qualified node name"):
+        run_scenario.parse_args([str(EXP2), "--allow-publisher", "fault_probe"])

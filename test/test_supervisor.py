@@ -11,7 +11,7 @@ import time
 import pytest
 
 from uav_ugv_formation.core.status import ExitStatus
-from uav_ugv_formation.supervisor.dupes import duplicate_nodes, extra_publishers, fqn
+from uav_ugv_formation.supervisor.dupes import allowed_publishers, duplicate_nodes, extra_publishers, fqn
 from uav_ugv_formation.supervisor.procs import Proc, describe_exit, group_members, node_status, stop_group
 from uav_ugv_formation.supervisor.progress import Progress
 from uav_ugv_formation.supervisor.watch import ProgressWatch, Watched
@@ -126,6 +126,12 @@ def test_duplicates_from_graph_snapshots():
     pubs = {"/ugv1/cmd_vel": ["/ugv1/formation_controller", "/ugv1/formation_controller"], "/ugv1/odom": ["/ugv_plant"]}
     assert extra_publishers(pubs, ["/ugv1/cmd_vel", "/ugv1/odom", "/ugv2/odom"]) == {
         "/ugv1/cmd_vel": ["/ugv1/formation_controller", "/ugv1/formation_controller"]}
+    # --allow-publisher: a named injector is not counted (and is reported apart); anyone else still is
+    pubs["/ugv1/odom"] = ["/ugv_plant", "/fault_probe"]
+    assert extra_publishers(pubs, ["/ugv1/odom"], ["/fault_probe"]) == {}
+    assert allowed_publishers(pubs, ["/ugv1/cmd_vel", "/ugv1/odom"], ["/fault_probe"]) == {"/ugv1/odom": ["/fault_probe"]}
+    pubs["/ugv1/odom"].append("/intruder")
+    assert extra_publishers(pubs, ["/ugv1/odom"], ["/fault_probe"]) == {"/ugv1/odom": ["/intruder", "/ugv_plant"]}
 
 
 def test_process_group_stop_reaches_a_child_the_wrapper_never_forwards_to(tmp_path):
@@ -191,6 +197,20 @@ def test_bag_counts_and_integrity_for_the_verdict(tmp_path):
     bag.close()
     assert count_messages(tmp_path / "b") == {"/a": 7, "/b": 1}
     assert integrity(open_bag(tmp_path / "b")) == []
+
+
+def test_a_diverged_plant_names_its_robots_to_the_supervisor(tmp_path):
+    """The plant's stats file (write_published with its extra stats) carries one line per diverged robot;
+    the supervisor reads them back as the reasons of its exit 6, and a stats file without them adds none."""
+    from uav_ugv_formation.cli.run_scenario import diverged_nodes, published_counts
+    from uav_ugv_formation.ros.recorder_gate import write_published
+
+    line = "ugv1: the simulation diverged at t = 3.94 s: state (x, y, theta, v, w) = (1, 2, 0, 100.2, 0)"
+    write_published(str(tmp_path), "/ugv_plant", {"/clock": 197}, {"rejected_commands": {}, "diverged": [line]})
+    write_published(str(tmp_path), "/ugv1/formation_controller", {"/ugv1/cmd_vel": 196})
+    assert diverged_nodes(tmp_path) == [line]
+    assert published_counts(tmp_path) == {"/clock": 197, "/ugv1/cmd_vel": 196}    # the counts are untouched
+    assert diverged_nodes(tmp_path / "none") == []
 
 
 def test_progress_line_plain_and_terminal():

@@ -4,7 +4,7 @@
                             [--compose auto|none|robot|all] [--no-record] [--quiet]
                             [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
                             [--robots sim|rest-emulator|rest] [--hosts H1[:P1],H2,...] [--base-port P]
-                            [--sid-file FILE]
+                            [--sid-file FILE] [--allow-publisher NODE ...]
 
 Starts the recorder (every topic of the graph into DIR/bag, rosbag2/MCAP), then
 ``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster`` and, per robot, a
@@ -45,7 +45,9 @@ It watches every process and the graph (:mod:`supervisor.watch`,
 * a second node of one name, or a second publisher on a topic of the graph
   (``/<r>/cmd_vel``, ``/<r>/wheel_torques``, ``/<r>/odom``, ``/<r>/tracking``,
   ``/clock``, ``/leader/state``, ``/formation/shape``, ``/formation/phase``, a
-  bridge's outputs) appears;
+  bridge's outputs) appears (``--allow-publisher NODE``, repeatable: the
+  publishers of the node of that fully qualified name, e.g. ``/fault_probe``, a
+  fault injector or a tool started on purpose, are reported once and not a fault);
 * after the end, a node has not exited within ``--exit-s`` (30 s);
 * SIGINT or SIGTERM (Ctrl-C).
 
@@ -163,6 +165,7 @@ class Options:
     hosts: str = ""
     base_port: int = 0
     sid_file: str = ""
+    allow_publishers: tuple[str, ...] = ()       # --allow-publisher: nodes whose extra publishers are no fault
     endpoints: list[tuple[str, int]] = field(default_factory=list)    # with --robots: (host, port) per robot
 
 
@@ -180,6 +183,7 @@ def parse_args(argv: Sequence[str]) -> Options:
     ap.add_argument("--hosts", default="")
     ap.add_argument("--base-port", type=_port, default=0)
     ap.add_argument("--sid-file", default="")
+    ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -192,7 +196,14 @@ def parse_args(argv: Sequence[str]) -> Options:
     return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
                    a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
                    a.kill_after_s, a.robots, a.hosts, a.base_port,
-                   str(Path(a.sid_file).resolve()) if a.sid_file else "")
+                   str(Path(a.sid_file).resolve()) if a.sid_file else "", allow_publishers=tuple(a.allow_publisher))
+
+
+def _node_name(text: str) -> str:
+    if not text.startswith("/") or text.endswith("/") or " " in text:
+        raise argparse.ArgumentTypeError(f"--allow-publisher takes a fully qualified node name such as "
+                                         f"/fault_probe, got {text!r}")
+    return text
 
 
 def _port(text: str) -> int:
@@ -262,6 +273,7 @@ class Supervisor:
         self.progress = Progress(enabled=not opts.quiet)
         self.done_wall: Optional[float] = None
         self.early_exits: dict[str, float] = {}
+        self.allowed_seen: set[tuple[str, str]] = set()      # (topic, node) of --allow-publisher, reported once
 
     def say(self, text: str, err: bool = False) -> None:
         self.progress.end_line()
@@ -312,12 +324,18 @@ class Supervisor:
         return None
 
     def _check_dupes(self) -> Optional[Fault]:
-        from ..supervisor.dupes import duplicate_nodes, extra_publishers
+        from ..supervisor.dupes import allowed_publishers, duplicate_nodes, extra_publishers
 
         writers = self.plan.writers
         nodes, pubs = self.ros.graph(list(writers))
+        allowed = self.opts.allow_publishers
+        for topic, names in allowed_publishers(pubs, list(writers), allowed).items():
+            for n in names:
+                if (topic, n) not in self.allowed_seen:
+                    self.allowed_seen.add((topic, n))
+                    self.say(f"[run] {n} also publishes on {topic} (--allow-publisher): not a fault", err=True)
         found = [(name, f"{n} nodes named {name} ({self._pids(name)})") for name, n in duplicate_nodes(nodes).items()]
-        for topic, names in extra_publishers(pubs, list(writers)).items():
+        for topic, names in extra_publishers(pubs, list(writers), allowed).items():
             shown = [n if "_UNKNOWN_" not in n else "(a node not yet named)" for n in names]
             found.append((writers[topic], f"{len(names)} publishers on {topic}: {', '.join(shown)} "
                                           f"({self._pids(writers[topic])})"))
@@ -429,6 +447,18 @@ def published_counts(stats_dir: Path) -> dict[str, int]:
     return out
 
 
+def diverged_nodes(stats_dir: Path) -> list[str]:
+    """The one-line reasons a node wrote to its stats file when it diverged (the plant: ``diverged``,
+    one per robot, naming it and its state), in file order."""
+    lines: list[str] = []
+    for f in sorted(stats_dir.glob("*.json")):
+        try:
+            lines += [str(x) for x in json.loads(f.read_text()).get("diverged") or []]
+        except (OSError, ValueError, AttributeError):
+            continue
+    return lines
+
+
 def report_counts(out: Path, bag: Path, outcome: Outcome, faulted: bool) -> None:
     """Published (nodes' stats) versus recorded (the MCAP file itself); counts.json."""
     published = published_counts(out / "stats")
@@ -458,7 +488,9 @@ def print_summary(s: dict) -> None:
     d = s["deployment"]
     print(f"deployment: switch at {d['switch_time_s']:.2f} s ({d['switched_by']}), final distance "
           + ", ".join(f"{n} {v * 100:.2f} cm" for n, v in d["final_distance_m"].items()), flush=True)
-    if s["tvf"]["duration_s"] > 0:
+    if s.get("diverged"):              # errors beyond tvf.max_error_m: the reasons follow, one line each
+        print("diverged: no Table 2", flush=True)
+    elif s["tvf"]["duration_s"] > 0:
         rows = [s["tvf"][n] for n in s["robots"]]
         print(format_table2({s["case"]: rows}, s["robots"], with_paper=s["paper_table2"] is not None), flush=True)
 
@@ -477,6 +509,8 @@ def finish(sup: Supervisor) -> int:
     faulted = bool(o.faults) or o.interrupted
     if plan.bag is not None:
         report_counts(out, plan.bag, o, faulted)
+    for line in diverged_nodes(out / "stats"):        # the plant named each robot whose state diverged
+        o.add(ExitStatus.DIVERGED, f"diverged: {line}")
     if plan.summary.is_file() and (o.done or o.interrupted):
         s = json.loads(plan.summary.read_text())
         status, lines = summary_verdict(s)
