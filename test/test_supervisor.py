@@ -6,11 +6,12 @@ import os
 import signal
 import subprocess
 import sys
+import json
 import time
 
 import pytest
 
-from uav_ugv_formation.core.status import ExitStatus
+from uav_ugv_formation.core.status import ExitStatus, most_severe
 from uav_ugv_formation.supervisor.dupes import allowed_publishers, duplicate_nodes, extra_publishers, fqn
 from uav_ugv_formation.supervisor.procs import Proc, describe_exit, group_members, node_status, stop_group
 from uav_ugv_formation.supervisor.progress import Progress
@@ -197,6 +198,31 @@ def test_bag_counts_and_integrity_for_the_verdict(tmp_path):
     bag.close()
     assert count_messages(tmp_path / "b") == {"/a": 7, "/b": 1}
     assert integrity(open_bag(tmp_path / "b")) == []
+
+
+def test_report_counts_fewer_is_a_loss_more_only_with_allowed_publishers(tmp_path, capsys):
+    """published (stats) against recorded (the MCAP): fewer in the bag is exit 5; more is exit 5 too (an
+    unknown publisher) unless ``--allow-publisher`` named one, then the extras are printed, not a fault."""
+    from uav_ugv_formation.bag.writer import BagWriter
+    from uav_ugv_formation.cli.run_scenario import Outcome, report_counts
+    from uav_ugv_formation.ros.recorder_gate import write_published
+
+    bag = BagWriter(tmp_path / "b")
+    bag.add_topic("/a", "std_msgs/msg/UInt8")
+    for i in range(7):
+        bag.write("/a", i, b"\x00\x01\x00\x00\x05")
+    bag.close()
+    cases = [(7, False, ExitStatus.SUCCESS), (8, False, ExitStatus.RECORDING_INCOMPLETE),
+             (8, True, ExitStatus.RECORDING_INCOMPLETE), (5, False, ExitStatus.RECORDING_INCOMPLETE),
+             (5, True, ExitStatus.SUCCESS)]
+    for published, allowed, status in cases:
+        out = tmp_path / f"run{published}{allowed}"
+        write_published(str(out / "stats"), "/n", {"/a": published})
+        o = Outcome()
+        report_counts(out, tmp_path / "b", o, faulted=False, extra_allowed=allowed)
+        assert most_severe(o.statuses) == status, (published, allowed, o.reasons)
+        assert json.loads((out / "counts.json").read_text()) == {"/a": {"published": published, "recorded": 7}}
+    assert "/a +2" in capsys.readouterr().out
 
 
 def test_a_diverged_plant_names_its_robots_to_the_supervisor(tmp_path):

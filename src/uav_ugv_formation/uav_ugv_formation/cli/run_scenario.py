@@ -459,8 +459,13 @@ def diverged_nodes(stats_dir: Path) -> list[str]:
     return lines
 
 
-def report_counts(out: Path, bag: Path, outcome: Outcome, faulted: bool) -> None:
-    """Published (nodes' stats) versus recorded (the MCAP file itself); counts.json."""
+def report_counts(out: Path, bag: Path, outcome: Outcome, faulted: bool, extra_allowed: bool = False) -> None:
+    """Published (nodes' stats) versus recorded (the MCAP file itself); counts.json.
+
+    ``extra_allowed`` (``--allow-publisher`` given): a node the operator named also publishes on graph
+    topics and writes no stats, so a topic may hold more messages than the graph's nodes published;
+    those extras are printed, not a fault. Fewer recorded than published is always a loss.
+    """
     published = published_counts(out / "stats")
     try:
         rec, problems = count_messages(bag), integrity(open_bag(bag))
@@ -468,11 +473,16 @@ def report_counts(out: Path, bag: Path, outcome: Outcome, faulted: bool) -> None
         rec, problems = {}, [str(exc)]
     counts = {t: {"published": n, "recorded": rec.get(t, 0)} for t, n in sorted(published.items())}
     (out / "counts.json").write_text(json.dumps(counts, indent=2))
-    lost = {t: c for t, c in counts.items() if c["published"] != c["recorded"]}
+    lost = {t: c for t, c in counts.items() if c["recorded"] < c["published"]}
+    more = {t: c for t, c in counts.items() if c["recorded"] > c["published"]}
+    bad = {**lost, **({} if extra_allowed else more)}
     total = sum(c["published"] for c in counts.values())
     print(f"recorded {sum(c['recorded'] for c in counts.values())}/{total} published messages on {len(counts)} topics"
-          + ("" if not lost else "; MISMATCH: " + ", ".join(f"{t} {c['recorded']}/{c['published']}"
-                                                             for t, c in lost.items())), flush=True)
+          + ("" if not bad else "; MISMATCH: " + ", ".join(f"{t} {c['recorded']}/{c['published']}"
+                                                            for t, c in bad.items()))
+          + ("" if not (more and extra_allowed) else
+             "; from --allow-publisher nodes: " + ", ".join(f"{t} +{c['recorded'] - c['published']}"
+                                                            for t, c in more.items())), flush=True)
     if problems:
         outcome.add(ExitStatus.RECORDING_INCOMPLETE,
                     f"recording incomplete: the bag was not closed cleanly ({'; '.join(problems)}); "
@@ -480,6 +490,10 @@ def report_counts(out: Path, bag: Path, outcome: Outcome, faulted: bool) -> None
     elif lost and not faulted:
         outcome.add(ExitStatus.RECORDING_INCOMPLETE, f"recording incomplete: {len(lost)} topic(s) with fewer "
                                                      f"messages in the bag than published")
+    elif bad and not faulted:
+        outcome.add(ExitStatus.RECORDING_INCOMPLETE, f"recording incomplete: {len(bad)} topic(s) with more "
+                                                     f"messages in the bag than the graph published (an "
+                                                     f"unknown publisher)")
 
 
 def print_summary(s: dict) -> None:
@@ -508,7 +522,7 @@ def finish(sup: Supervisor) -> int:
         print(f"[run] interrupted ({signal.Signals(sup.signal).name}) while stopping", file=sys.stderr, flush=True)
     faulted = bool(o.faults) or o.interrupted
     if plan.bag is not None:
-        report_counts(out, plan.bag, o, faulted)
+        report_counts(out, plan.bag, o, faulted, extra_allowed=bool(sup.opts.allow_publishers))
     for line in diverged_nodes(out / "stats"):        # the plant named each robot whose state diverged
         o.add(ExitStatus.DIVERGED, f"diverged: {line}")
     if plan.summary.is_file() and (o.done or o.interrupted):
