@@ -45,6 +45,12 @@ deployment:
 
 tvf:
   duration_s: 20.0
+  # Divergence bound (exit 6). The default, sqrt(area/pi) of the curve, is 0.887 m here, but Exp. 2 asks
+  # up to 1.17 m/s and 33 rad/s of a robot that drives 0.68 m/s and 1.18 rad/s: the Robotino model alone
+  # (core/robotino_sim.py, no network) overshoots 0.88 m, and through the bridges 1.0-1.9 m (README,
+  # Closing the loop; 1.93 m at load 17-20). 3 m: over three times the model's overshoot and above every
+  # through-bridge figure measured, so only a run that really lost a robot fails as diverged.
+  max_error_m: 3.0
   gains: {K_x: 8.0, K_y: 11.0, K_theta: 4.0, K_v: 0.8}
 
 case1:

@@ -48,6 +48,13 @@ def test_saturation_closed_forms():
     assert sat and tau == pytest.approx([10.0, -2.5])                     # scaled together: ratio kept
     tau, sat = saturate_torques(np.array([3.0, -4.0]), lim)
     assert not sat and tau.tolist() == [3.0, -4.0]
+    # never one ulp above the limit (the scaled peak rounds above tau_max in 1.6 % of random cases), ratio kept
+    rng = np.random.default_rng(3)
+    for raw in rng.normal(0.0, 50.0, (20000, 2)):
+        tau, sat = saturate_torques(raw, RobotLimits(tau_max=20.0))
+        assert np.max(np.abs(tau)) <= 20.0
+        if sat:
+            assert tau[0] * raw[1] == pytest.approx(tau[1] * raw[0], rel=1e-12, abs=1e-12)
 
 
 def test_reentry_time_is_derived_from_the_wheels():
@@ -335,21 +342,25 @@ def test_nan_odometry_lockstep_is_filtered_and_the_run_equals_the_batch(tmp_path
 def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):
     config = _scenario(tmp_path, duration=12.0)
     rc, out, probe, inj = _run_with_probe(tmp_path, config, "realtime", inject=NanOdometry)
-    assert len(inj.sent) >= 90, len(inj.sent)
+    # the injector answers the /clock it receives: under load it misses some, so the fault is judged by its
+    # span (2 s of stamps) and its gaps (below invalid_hold_s = 0.5 s: the controller distrusts ugv1's odometry
+    # throughout), not by a count
     t0, t1 = inj.sent[0], inj.sent[-1]
+    assert len(inj.sent) >= 10 and t1 - t0 >= 1_000_000_000 and max(np.diff(inj.sent)) < 500_000_000, inj.sent
     assert nonfinite_messages(probe) == []                 # no NaN anywhere but in the injected odometry
     # The fault begins where the controller got its first NaN (a usable odometry stamped after t0 can reach it
     # first: two publishers). From there, in publication order, every step stamped up to t1 holds zero.
     track_all, cmds_all = probe.on("/ugv1/tracking"), probe.on("/ugv1/cmd_vel")
     assert len(track_all) == len(cmds_all)                 # published together, one pair per step
     i0 = next(i for i, m in enumerate(track_all) if m.odom_invalid)
+    steps = int(0.9 * (t1 - _ns(track_all[i0])) / 20_000_000)    # 90 % of the 20 ms steps of the fault window
     pairs = [(m, c) for m, c in zip(track_all[i0:], cmds_all[i0:]) if _ns(m) <= t1]
-    assert len(pairs) >= 90 and all(_ns(m) == _ns(c) for m, c in pairs)
+    assert len(pairs) >= steps and all(_ns(m) == _ns(c) for m, c in pairs)
     assert all(m.odom_invalid and m.v_c == 0.0 and m.w_c == 0.0 for m, _ in pairs)
     assert all(c.twist.linear.x == 0.0 and c.twist.angular.z == 0.0 for _, c in pairs)
     assert _ns(track_all[i0]) - t0 <= 100_000_000          # within 5 steps of the first NaN's stamp
     torques = [m for m in probe.on("/ugv1/wheel_torques") if _ns(track_all[i0]) < _ns(m) <= t1]
-    assert len(torques) >= 90
+    assert len(torques) >= steps - 5
     # the torque loop: zero torque while its own odometry is unusable; a usable one that reached it first
     # meets a zero command and brakes (within the limits)
     zero = sum(m.tau_right == 0.0 and m.tau_left == 0.0 for m in torques)
@@ -363,7 +374,7 @@ def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):
     # the outcome: the run completes; ugv1's held steps are left out of its Table 2 row and counted
     assert rc == 0, out[-3000:]
     row = _summary(tmp_path)["tvf"]["ugv1"]
-    assert row["held_samples"] >= 90
+    assert row["held_samples"] >= steps
     print(f"\nNaN odometry, realtime: {len(inj.sent)} NaN messages; ugv1 held {row['held_samples']} steps; "
           f"{zero}/{len(torques)} torques zero in the window; "
           f"ugv1 row {row['overshoot_ex']:.3f} {row['overshoot_ey']:.3f} {row['mean_abs_ex']:.3f} "
@@ -386,6 +397,13 @@ def _pause_leader(seconds: float, from_task_s: float = 3.0):
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     config = _scenario(tmp_path, duration=14.0)
+    if mode == "realtime":
+        # realtime on a loaded machine: robots that return 4-7 m from their slots can overshoot beyond the
+        # 6.86 m bound after the ramp (9.3 m seen at load 15); this test judges the recovery itself, below; the
+        # bound has its own tests (test_errors_beyond_the_bound_fail_as_diverged, ..._graph_run_beyond_...)
+        cfg = yaml.safe_load(config.read_text())
+        cfg["tvf"]["max_error_m"] = 50.0
+        config.write_text(yaml.safe_dump(cfg))
     rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0))
     assert rc == 0, out[-3000:]
     assert nonfinite_messages(probe) == []
@@ -574,8 +592,10 @@ def test_plant_refuses_stale_future_and_nonfinite_commands(tmp_path, mode):
     for reason in ("stale", "future", "non-finite"):
         assert f"/ugv1/wheel_torques: {reason} command refused" in log, (reason, log[-3000:])
         assert stats["rejected_commands"].get(f"ugv1: {reason}", 0) >= 1, stats
-    assert not any(k.startswith("ugv2") or k.startswith("ugv3") for k in stats["rejected_commands"]
-                   if not k.endswith("late duplicate")), stats
+    # ugv2, ugv3 only ever get good commands: none refused for its content (a command that came after the
+    # plant's 0.3 s step timeout on a loaded machine is refused as late or stale: that is the gate's job)
+    assert not any(k.startswith(("ugv2", "ugv3")) and k.endswith(("future", "non-finite", "conflict"))
+                   for k in stats["rejected_commands"]), stats
     print(f"\nstale commands, {mode}: refused {stats['rejected_commands']}")
 
 

@@ -87,7 +87,8 @@ def saturate_torques(tau: np.ndarray, limits: RobotLimits) -> tuple[np.ndarray, 
     peak = float(np.max(np.abs(tau)))
     if peak <= limits.tau_max:
         return tau, False
-    return tau * (limits.tau_max / peak), True
+    # the scaled peak can round to tau_max (1 + 2^-52) (1.6 % of random cases): clip that last ulp
+    return np.clip(tau * (limits.tau_max / peak), -limits.tau_max, limits.tau_max), True
 
 
 def acceleration_capability(ugv: UGVParams, limits: RobotLimits) -> tuple[float, float]:
