@@ -7,10 +7,12 @@ the curve), the Table 2 comparison, and writes the summary JSON;
 ``--deploy-figure`` writes the deployment figure (H over the workspace, its
 zero set, the curve, every robot's Task-1 path).
 
-Exit status (core/status.py): 0 success; 2 bad scenario, including a
-deployment field that does not certify (one line naming the key); 3 Task 1
-ended by its time limit with a robot off the curve (one line per robot:
-its name and true distance; 0 with the same lines as warnings when
+Exit status (core/status.py, ``summary_verdict`` of the summary): 0 success;
+2 bad scenario, including a deployment field that does not certify (one line
+naming the key); 6 the run diverged (a non-finite state, or a Task-2 error
+beyond ``tvf.max_error_m``: one line per reason and no Table 2); 3 Task 1
+ended by its time limit with a robot off the curve (one line per robot: its
+name and true distance; 0 with the same lines as warnings when
 ``deployment.allow_partial`` is true); 1 any other failure.
 """
 from __future__ import annotations
@@ -61,7 +63,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"deployment: switch at {d['switch_time_s']:.2f} s ({d['switched_by']}{paper_t}), "
               "true distance to the curve " + ", ".join(f"{n} {v * 100:.2f} cm" for n, v in d["final_distance_m"].items()))
         print(f"simulated {result.t[-1]:.2f} s in {wall:.2f} s wall")
-    if scenario.tvf_duration_s > 0:
+    if summary.get("diverged"):
+        print("diverged: no Table 2")          # the reasons follow on stderr
+    elif scenario.tvf_duration_s > 0:
         print(format_table2({scenario.case: result.table2()}, scenario.robot_names,
                             with_paper=scenario.compare_with == "table2"))
     else:

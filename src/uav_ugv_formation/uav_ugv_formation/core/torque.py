@@ -29,6 +29,13 @@ model-free proportional wheel-velocity servo, as a motor driver given a speed
 set-point would: τ = B̄⁻¹ M̄ K_s (v_c − v), with K_s = K₄ by default so both
 cases share the same linear bandwidth and differ only by the model-based
 feed-forward f and the switching term.
+
+Both loops saturate their wheel torques to ``robots.limits.tau_max``
+(:func:`limits.saturate_torques`: scaled together, so B̄τ keeps its direction);
+:meth:`RobustTorqueController.command` also returns whether the limit bound.
+The loop's v̇_c memory is reset by :meth:`RobustTorqueController.reset` (a held
+or invalid step), so a command that comes back after a gap is not
+differentiated across it.
 """
 from __future__ import annotations
 
@@ -37,6 +44,7 @@ from typing import Optional
 
 import numpy as np
 
+from .limits import RobotLimits, saturate_torques
 from .ugv import FrictionDisturbance, UGVParams
 
 
@@ -74,7 +82,12 @@ class RobustTorqueController:
     params: UGVParams
     model: FrictionDisturbance
     gains: TorqueGains
+    limits: RobotLimits = field(default_factory=RobotLimits)
     _last_vc: Optional[np.ndarray] = field(default=None, repr=False)
+
+    def reset(self) -> None:
+        """Forget the last command (v̇_c restarts from zero at the next one)."""
+        self._last_vc = None
 
     def vc_dot(self, v_c: np.ndarray, dt: float) -> np.ndarray:
         """v̇_c of (42)-(43) as the robot can know it: the backward difference of the commands.
@@ -105,18 +118,27 @@ class RobustTorqueController:
         force = M @ (np.asarray(self.gains.K4) * e_v) + f + np.asarray(self.gains.gamma) * switch(e_v, self.gains)
         return force, e_v
 
-    def torques(self, v_c: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
-        """Wheel torques (τ_R, τ_L) (2,) [N m] of (45) for command ``v_c`` and measured ``v`` (2,) [m/s, rad/s], ``dt`` [s] since the last command."""
+    def command(self, v_c: np.ndarray, v: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(τ, B̄τ, saturated?) of (45) for command ``v_c`` and measured ``v`` (2,) [m/s, rad/s], ``dt`` [s]
+        since the last command: wheel torques τ = (τ_R, τ_L) (2,) [N m] saturated to tau_max, the generalised
+        force (2,) [N, N m] they give, and whether they were scaled down."""
         force, _ = self.generalized_force(v_c, v, dt)
-        return self.params.B_inv @ force
+        tau, saturated = saturate_torques(self.params.B_inv @ force, self.limits)
+        return tau, (self.params.B @ tau if saturated else force), saturated
+
+    def torques(self, v_c: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
+        """Wheel torques (τ_R, τ_L) (2,) [N m] of (45) for command ``v_c`` and measured ``v`` (2,) [m/s, rad/s],
+        ``dt`` [s] since the last command, saturated to tau_max."""
+        return self.command(v_c, v, dt)[0]
 
 
 @dataclass
 class VelocityServo:
-    """Case 1: model-free P wheel-velocity servo τ = B̄⁻¹ M̄ K_s (v_c − v)."""
+    """Case 1: model-free P wheel-velocity servo τ = B̄⁻¹ M̄ K_s (v_c − v), saturated to tau_max."""
 
     params: UGVParams
     K_s: tuple[float, float] = (1.5, 1.5)
+    limits: RobotLimits = field(default_factory=RobotLimits)
 
     def generalized_force(self, v_c: np.ndarray, v: np.ndarray, dt: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(B̄τ, e_v) of Case 1: (14) with u = K_s e_v and no model terms, B̄τ = M̄ K_s (v_c − v).
@@ -128,4 +150,4 @@ class VelocityServo:
 
     def torques(self, v_c: np.ndarray, v: np.ndarray, dt: float = 0.0) -> np.ndarray:
         force, _ = self.generalized_force(v_c, v, dt)
-        return self.params.B_inv @ force
+        return saturate_torques(self.params.B_inv @ force, self.limits)[0]
