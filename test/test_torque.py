@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from uav_ugv_formation.core.limits import RobotLimits
 from uav_ugv_formation.core.torque import RobustTorqueController, TorqueGains, VelocityServo, switch
 from uav_ugv_formation.core.ugv import FrictionDisturbance, UGVParams, UGVPlant
 
@@ -88,7 +89,9 @@ def law_45_by_hand(v_c, v, vc_dot, delta, k4=(1.5, 1.5), gamma=(1.15, 0.435)):
 
 def test_45_with_the_feed_forward_41_by_hand():
     delta, dt = 0.4, 0.02
-    ctrl = RobustTorqueController(P, FrictionDisturbance(delta), TorqueGains())
+    # the law itself, unsaturated (robots.limits' tau_max = 20 N m would clip the third command's 21.7 N m:
+    # saturation has its own tests in test_faults_numeric.py)
+    ctrl = RobustTorqueController(P, FrictionDisturbance(delta), TorqueGains(), RobotLimits(tau_max=1e6))
     # first command: v̇_c = 0 (nothing received before)
     np.testing.assert_allclose(ctrl.torques(np.array([1.0, 0.5]), np.array([0.8, 0.6]), dt),
                                law_45_by_hand((1.0, 0.5), (0.8, 0.6), (0.0, 0.0), delta), rtol=1e-13)
