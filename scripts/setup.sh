@@ -13,7 +13,8 @@
 #   4. (wheels) writes .venv/local_setup.{sh,bash} exporting AMENT_PREFIX_PATH, so
 #      colcon chains the venv into install/setup.bash;
 #   5. colcon-builds src/ (--merge-install, --metas colcon.meta) unless no file under
-#      src/ nor colcon.meta (nor the pins) changed since the last successful build.
+#      src/ nor colcon.meta (nor the pins) changed since the last successful build;
+#      (system) src/tf2_msgs is skipped when the ROS install provides tf2_msgs.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -134,8 +135,22 @@ unset _uav_venv_prefix'
 fi
 
 # ---------------------------------------------------------------- 5. colcon build
+# src/tf2_msgs stands in for Jazzy's tf2_msgs, which the wheels lack. A sourced ROS
+# install that has it keeps its own (with the tf2 services and actions that tf2_ros
+# needs): ours is not built, so it never shadows the real package in install/.
+SKIP_ARGS=()
+if [[ "$mode" == system ]]; then
+    IFS=: read -r -a _prefixes <<<"${AMENT_PREFIX_PATH:-}"
+    for _p in "${_prefixes[@]}"; do
+        if [[ -n "$_p" && "$_p" != "$ROOT/install" && -f "$_p/share/tf2_msgs/package.xml" ]]; then
+            SKIP_ARGS=(--packages-skip tf2_msgs)
+            log "build: tf2_msgs from $_p (src/tf2_msgs not built)"
+            break
+        fi
+    done
+fi
 build_hash="$( {
-    echo "$req_hash"
+    echo "$req_hash" "${SKIP_ARGS[*]}"
     sha256sum colcon.meta
     find src -type f -not -path '*/__pycache__/*' -not -path '*.egg-info/*' -not -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum
 } | hash_stdin)"
@@ -152,7 +167,7 @@ else
     [[ "$mode" == wheels ]] && source "$VENV/local_setup.sh"
     set -u
     rm -f "$BUILD_STAMP"
-    colcon build --merge-install --base-paths src --metas colcon.meta
+    colcon build --merge-install --base-paths src --metas colcon.meta "${SKIP_ARGS[@]}"
     echo "$build_hash" >"$BUILD_STAMP"
     log "build: done in $(( $(date +%s) - t0 )) s"
 fi
