@@ -3,9 +3,10 @@
 #
 #   scripts/run_scenario.sh CONFIG [--case 1|2] [--out DIR] [--mode lockstep|realtime]
 #                           [--compose auto|none|robot|all] [--no-record] [--quiet]
+#                           [--foxglove [--foxglove-host H] [--foxglove-port P]]
 #
 # Starts the recorder (every topic of the graph into DIR/bag, rosbag2/MCAP), then
-# ugv_plant, quadrotor_leader, efd_shape_broadcaster and, per robot, a
+# ugv_plant, quadrotor_leader, efd_shape_broadcaster, formation_visualizer (/tf, markers) and, per robot, a
 # formation_controller (and a torque_controller in Case 2) in the robot's namespace,
 # each through its scripts/run_<node>.sh (--compose robot: one process per robot for its
 # two nodes; --compose all: every node in one process, messages between them
@@ -16,7 +17,9 @@
 # to DIR/logs/, the run summary to DIR/summary.json, published-versus-recorded counts to DIR/counts.json (default DIR:
 # bags/<scenario>_case<C>_<time>/). Progress (simulated time, phase) comes from the
 # plant. Ctrl-C or SIGTERM stops every process (SIGINT, then SIGKILL after 5 s) and
-# the bag is closed; nothing is left running. Exit status: 0 when the run completed
+# the bag is closed; nothing is left running. --foxglove also starts foxglove_bridge: the
+# Foxglove app opens ws://H:P (default ws://127.0.0.1:8765) during the run, with the
+# topics and layout of a recorded bag (config/foxglove/formation.json). Exit status: 0 when the run completed
 # and its summary was written, 2 on a bad scenario, 1 otherwise.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -27,6 +30,7 @@ usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' 
 [[ "$1" == -h || "$1" == --help ]] && { usage; exit 0; }
 CONFIG="$(realpath "$1")"; shift
 CASE="" OUT="" MODE=lockstep QUIET=0 RECORD=1 COMPOSE=auto
+FOXGLOVE=0 FOXGLOVE_HOST=127.0.0.1 FOXGLOVE_PORT=8765
 while (($#)); do
     case "$1" in
         --case) CASE="$2"; shift 2 ;;
@@ -35,10 +39,14 @@ while (($#)); do
         --quiet) QUIET=1; shift ;;
         --no-record) RECORD=0; shift ;;
         --compose) COMPOSE="$2"; shift 2 ;;
+        --foxglove) FOXGLOVE=1; shift ;;
+        --foxglove-host) FOXGLOVE_HOST="$2"; shift 2 ;;
+        --foxglove-port) FOXGLOVE_PORT="$2"; shift 2 ;;
         *) echo "run_scenario.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
     esac
 done
 [[ "$COMPOSE" =~ ^(auto|none|robot|all)$ ]] || { echo "run_scenario.sh: --compose takes auto, none, robot or all" >&2; exit 2; }
+[[ "$FOXGLOVE_PORT" =~ ^[0-9]+$ && "$FOXGLOVE_PORT" -le 65535 ]] || { echo "run_scenario.sh: --foxglove-port takes a port number 0-65535, not '$FOXGLOVE_PORT'" >&2; exit 2; }
 uav_activate
 
 # Scenario facts (and a clean exit 2 on a bad scenario) from the core.
@@ -130,6 +138,7 @@ else
     start quadrotor_leader "$OUT/logs/quadrotor_leader.log" "$HERE/run_quadrotor_leader.sh" "${COMMON[@]}"
     start efd_shape_broadcaster "$OUT/logs/efd_shape_broadcaster.log" "$HERE/run_efd_shape_broadcaster.sh" \
         "${COMMON[@]}" -p "summary_path:=$SUMMARY"
+    start formation_visualizer "$OUT/logs/formation_visualizer.log" "$HERE/run_formation_visualizer.sh" "${COMMON[@]}"
     for r in $ROBOTS; do
         if [[ "$COMPOSE" == robot ]]; then
             start "$r (controller and torque loop, one process)" "$OUT/logs/${r}.log" composed "robot@$r"
@@ -142,6 +151,11 @@ else
                 "$HERE/run_torque_controller.sh" --ns "$r" "${COMMON[@]}"
         fi
     done
+fi
+if [[ $FOXGLOVE == 1 ]]; then   # live view: listens only, never waited for
+    start "foxglove_bridge (ws://$FOXGLOVE_HOST:$FOXGLOVE_PORT)" "$OUT/logs/foxglove_bridge.log" \
+        "$HERE/run_foxglove_bridge.sh" --scenario "$CONFIG" --case "$CASE" -p "host:=$FOXGLOVE_HOST" \
+        -p "port:=$FOXGLOVE_PORT" -p use_sim_time:=true
 fi
 [[ $QUIET == 1 ]] || echo "[run] ${#PIDS[@]} processes; logs in $OUT/logs"
 

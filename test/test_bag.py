@@ -159,7 +159,7 @@ def test_metadata_yaml_matches_file(case2):
     assert meta["starting_time"]["nanoseconds_since_epoch"] == st.message_start_time
     assert meta["duration"]["nanoseconds"] == st.message_end_time - st.message_start_time
     by_topic = {c.topic: (c, st.channel_message_counts[c.id]) for c in summ.channels.values()}
-    assert set(by_topic) == set(graph.graph_topics(list(sc.robot_names)))
+    assert set(by_topic) == set(graph.graph_topics(list(sc.robot_names), viz=False))
     share = {p: Path(ts.share_msg_dir(p.split("/")[0])) for p in set(graph.TYPES.values())}
     for t in meta["topics_with_message_count"]:
         tm = t["topic_metadata"]

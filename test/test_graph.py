@@ -59,9 +59,12 @@ def test_sec71_graph_matches_the_batch_simulator(tmp_path, case):
     assert "mean_abs_ex" in proc.stdout and "paper" in proc.stdout
     # Every run is recorded, and nothing published is missing from the bag.
     counts = json.loads((tmp_path / "counts.json").read_text())
-    assert len(counts) == (16 if case == 2 else 13)
+    assert len(counts) == (20 if case == 2 else 17)       # with the 3-D view's /tf, /tf_static, markers, diagnostics
     assert counts["/formation/phase"] == {"published": 3, "recorded": 3}    # deployment, TVF, done
-    assert all(c["published"] == c["recorded"] > 1000 for t, c in counts.items() if t != "/formation/phase"), counts
+    assert counts["/tf_static"] == {"published": 1, "recorded": 1}
+    low_rate = {"/formation/phase", "/tf_static", "/formation/markers", "/diagnostics"}
+    assert all(c["published"] == c["recorded"] > 1000 for t, c in counts.items() if t not in low_rate), counts
+    assert counts["/formation/markers"]["published"] == counts["/formation/markers"]["recorded"] > 150   # 5 Hz
     assert "recorded" in proc.stdout and "MISMATCH" not in proc.stdout
     # The report computed from the bag alone gives the batch simulator's figures.
     rep_dir = tmp_path / "report"

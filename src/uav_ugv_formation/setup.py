@@ -21,6 +21,8 @@ ENTRY_POINTS = [
     ("torque_controller", "uav_ugv_formation.nodes.torque_controller:main"),
     ("ugv_plant", "uav_ugv_formation.nodes.ugv_plant:main"),
     ("robotino_bridge", "uav_ugv_formation.nodes.robotino_bridge:main"),
+    ("formation_visualizer", "uav_ugv_formation.nodes.formation_visualizer:main"),   # /tf, markers
+    ("foxglove_bridge", "uav_ugv_formation.nodes.foxglove_bridge:main"),             # live view (ws://)
     ("composed", "uav_ugv_formation.nodes.composed:main"),   # several nodes in one process
     # data: recording, replay, report
     ("recorder", "uav_ugv_formation.bag.recorder:main"),

@@ -129,7 +129,7 @@ def write_bag(sc: Scenario, res: SimulationResult, out: Path) -> BagWriter:
     custom = {"source": "synthetic (core.sim.simulate)", "scenario": sc.name, "case": str(sc.case),
               "robots": ",".join(sc.robot_names), "dt": repr(sc.dt), "seed": str(sc.seed)}
     bag = BagWriter(Path(out), custom, flush_period_s=1e9, flush_messages=5000)
-    for topic, typ in graph.graph_topics(list(sc.robot_names)).items():
+    for topic, typ in graph.graph_topics(list(sc.robot_names), viz=False).items():   # no 3-D view topics
         bag.add_topic(topic, typ)
     for k in range(len(res.t)):
         t_ns = int(round(float(res.t[k]) * 1e9))

@@ -2,7 +2,7 @@
 
     composed --scenario FILE [--case C] [--mode M] [-p name:=value]... NODE...
 
-NODE is ``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster``,
+NODE is ``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster``, ``formation_visualizer``,
 ``formation_controller@ROBOT``, ``torque_controller@ROBOT``, ``robot@ROBOT``
 (that robot's controller and, in Case 2, its torque loop), ``robots`` (every
 robot's) or ``all`` (the whole graph). Each node keeps its own name, namespace
@@ -23,7 +23,7 @@ from ..core.errors import ScenarioError
 from ..core.scenario import load_scenario
 from ..ros.node_base import GraphNode, run_many
 
-SINGLE = ("ugv_plant", "quadrotor_leader", "efd_shape_broadcaster")
+SINGLE = ("ugv_plant", "quadrotor_leader", "efd_shape_broadcaster", "formation_visualizer")
 PER_ROBOT = ("formation_controller", "torque_controller")
 # Nodes whose clock matters (realtime timers on the node clock) run with use_sim_time;
 # the plant owns simulated time, and the per-robot nodes take every time from stamps.
@@ -33,10 +33,12 @@ SIM_TIME = ("quadrotor_leader", "efd_shape_broadcaster")
 def _classes() -> dict[str, type]:
     from .efd_shape_broadcaster import ShapeBroadcaster
     from .formation_controller import FormationController
+    from .formation_visualizer import FormationVisualizer
     from .quadrotor_leader import QuadrotorLeaderNode
     from .torque_controller import TorqueControllerNode
     from .ugv_plant import UgvPlant
     return {"ugv_plant": UgvPlant, "quadrotor_leader": QuadrotorLeaderNode, "efd_shape_broadcaster": ShapeBroadcaster,
+            "formation_visualizer": FormationVisualizer,
             "formation_controller": FormationController, "torque_controller": TorqueControllerNode}
 
 

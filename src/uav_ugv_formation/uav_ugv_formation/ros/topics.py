@@ -19,6 +19,13 @@ WHEEL_TORQUES = "wheel_torques"           # uav_ugv_msgs/msg/WheelTorques (torqu
 WHEEL_SPEEDS = "wheel_speeds"             # sensor_msgs/msg/JointState (robotino_bridge)
 ESTOP = "estop"                           # std_msgs/msg/Bool (robotino_bridge input)
 
+# the 3-D view (formation_visualizer; core/viz.py, ros/markers.py)
+TF = "/tf"                                # tf2_msgs/msg/TFMessage: <r>/odom -> <r>/base_link, map -> leader/base_link
+TF_STATIC = "/tf_static"                  # tf2_msgs/msg/TFMessage, latched: map -> <r>/odom
+MARKERS = "/formation/markers"            # visualization_msgs/msg/MarkerArray, every marker_period_s
+DIAGNOSTICS = "/diagnostics"              # diagnostic_msgs/msg/DiagnosticArray (visualizer per robot; robotino_bridge)
+VIZ_TOPICS = (TF, TF_STATIC, MARKERS, DIAGNOSTICS)
+
 TYPES = {
     CLOCK: "rosgraph_msgs/msg/Clock",
     LEADER_STATE: "uav_ugv_msgs/msg/LeaderState",
@@ -30,6 +37,10 @@ TYPES = {
     WHEEL_TORQUES: "uav_ugv_msgs/msg/WheelTorques",
     WHEEL_SPEEDS: "sensor_msgs/msg/JointState",
     ESTOP: "std_msgs/msg/Bool",
+    TF: "tf2_msgs/msg/TFMessage",
+    TF_STATIC: "tf2_msgs/msg/TFMessage",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
 }
 
 
@@ -38,11 +49,16 @@ def robot_topic(robot: str, name: str) -> str:
     return f"/{robot}/{name}"
 
 
-def graph_topics(robots: list[str]) -> dict[str, str]:
-    """Every topic of a simulated run and its type (what the recorder records)."""
+def graph_topics(robots: list[str], viz: bool = True) -> dict[str, str]:
+    """Every topic of a simulated run and its type (what the recorder records).
+
+    ``viz``: with the 3-D view's topics (``VIZ_TOPICS``, formation_visualizer).
+    """
     out = {CLOCK: TYPES[CLOCK], LEADER_STATE: TYPES[LEADER_STATE], FORMATION_SHAPE: TYPES[FORMATION_SHAPE],
            FORMATION_PHASE: TYPES[FORMATION_PHASE]}
     for r in robots:
         for rel in (ODOM, CMD_VEL, TRACKING, WHEEL_TORQUES):
             out[robot_topic(r, rel)] = TYPES[rel]
+    if viz:
+        out.update({t: TYPES[t] for t in VIZ_TOPICS})
     return out
