@@ -1,0 +1,119 @@
+"""foxglove_bridge: a WebSocket client gets live graph messages per the Foxglove protocol.
+
+A short Sec. 7.1 run started by ``run_scenario.sh --foxglove`` (real processes
+over Fast DDS); a ``websocket-client`` connection to the bridge on 127.0.0.1
+with subprotocol ``foxglove.sdk.v1``: it reads the ``advertise`` operations,
+subscribes to three channels, and decodes the binary MessageData frames
+(opcode 1, uint32 subscription id, uint64 log time, CDR payload) with rosbags'
+Jazzy typestore, which shares no code with rclpy or the SDK.
+"""
+from __future__ import annotations
+
+import json
+import socket
+import struct
+import subprocess
+import threading
+import time
+
+import pytest
+
+from graph_util import SCRIPTS, graph_env, require_graph, stop
+from test_visualizer import _short
+
+from uav_ugv_formation.bag import typestore as ts
+
+WANT = {"/ugv1/tracking": "uav_ugv_msgs/msg/TrackingState", "/tf": "tf2_msgs/msg/TFMessage",
+        "/formation/markers": "visualization_msgs/msg/MarkerArray"}
+
+
+@pytest.fixture(autouse=True)
+def _graph():
+    require_graph()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _connect(port: int, deadline: float):
+    import websocket
+
+    while True:
+        try:
+            return websocket.create_connection(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], timeout=5)
+        except (ConnectionError, OSError, websocket.WebSocketException):
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
+def test_live_messages_over_the_foxglove_protocol(tmp_path):
+    import websocket
+
+    port = _free_port()
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(_short(tmp_path)), "--out", str(out), "--quiet",
+                             "--foxglove", "--foxglove-port", str(port)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=graph_env())
+    lines: list[str] = []
+    threading.Thread(target=lambda: [lines.append(line) for line in proc.stdout], daemon=True).start()
+    try:
+        ws = _connect(port, time.monotonic() + 120)
+        assert ws.getsubprotocol() == "foxglove.sdk.v1"
+        channels: dict[str, dict] = {}
+        subscribed: dict[int, str] = {}
+        got: dict[str, list] = {t: [] for t in WANT}
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and min(len(v) for v in got.values()) < 20:
+            try:
+                opcode, frame = ws.recv_data()
+            except websocket.WebSocketTimeoutException:
+                continue
+            if opcode == websocket.ABNF.OPCODE_TEXT:
+                op = json.loads(frame)
+                if op["op"] == "advertise":
+                    for ch in op["channels"]:
+                        channels[ch["topic"]] = ch
+                    new = [ch for t, ch in channels.items() if t in WANT and t not in subscribed.values()]
+                    if new:
+                        subs = [{"id": 100 + ch["id"], "channelId": ch["id"]} for ch in new]
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                        subscribed.update({100 + ch["id"]: ch["topic"] for ch in new})
+            elif opcode == websocket.ABNF.OPCODE_BINARY:
+                assert frame[0] == 0x01                                   # MessageData
+                sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
+                topic = subscribed[sub_id]
+                got[topic].append((log_time, ts.deserialize(WANT[topic], bytes(frame[13:]))))
+        ws.close()
+    finally:
+        if proc.poll() is None:
+            try:
+                proc.wait(timeout=300)
+            except subprocess.TimeoutExpired:
+                stop(proc)
+    assert proc.returncode == 0, "".join(lines)
+    assert min(len(v) for v in got.values()) >= 20, {t: len(v) for t, v in got.items()}
+    for topic, typ in WANT.items():       # the bag's schema: the same layout works live and on a bag
+        ch = channels[topic]
+        assert (ch["encoding"], ch["schemaName"], ch["schemaEncoding"]) == ("cdr", typ, "ros2msg")
+        assert ch["schema"] == ts.message_definition(typ)
+    track = [m for _, m in got["/ugv1/tracking"]]
+    assert all(m.robot_name == "ugv1" for m in track)
+    ns = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in track]
+    assert all(n % 20_000_000 == 0 for n in ns) and ns == sorted(ns) and len(set(ns)) == len(ns)
+    frames = {(t.header.frame_id, t.child_frame_id) for _, m in got["/tf"] for t in m.transforms}
+    assert ("ugv1/odom", "ugv1/base_link") in frames and ("map", "leader/base_link") in frames
+    curves = [mk for _, m in got["/formation/markers"] for mk in m.markers if mk.ns == "curve"]
+    assert curves and all(len(c.points) == 121 for c in curves)
+    # log time is the bridge's sim clock: within a few steps of the message's own stamp
+    for log_time, m in got["/ugv1/tracking"]:
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        assert abs(log_time - stamp) < 1_000_000_000
+    # the live view listened only: the recording is complete
+    counts = json.loads((out / "counts.json").read_text())
+    assert all(c["published"] == c["recorded"] for c in counts.values()), counts
+    log = (out / "logs" / "foxglove_bridge.log").read_text()
+    assert f"ws://127.0.0.1:{port}" in log and "forwarded" in log
