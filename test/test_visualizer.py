@@ -154,3 +154,30 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
             t = tracking[r].get(s) or tracking[r][max(tracking[r])]
             assert float(values["e_x [m]"]) == pytest.approx(t.e_x, abs=1e-4)
             assert st.level == 0
+
+    if compose != "none":
+        return
+    # The layout's renderer draws the scene from the bag's markers and /tf alone.
+    from uav_ugv_formation.bag import scene as render
+
+    layout = REPO / "config" / "foxglove" / "formation.json"
+    for when in (2.0, max(stamps) * 1e-9 - 0.5):            # during deployment, during TVF
+        png = tmp_path / f"scene_{when:.1f}.png"
+        sc = render.render(out / "bag", layout, when, png)
+        assert png.stat().st_size > 50_000
+        prims = {(p.ns, p.id): p for p in sc.primitives}
+        for j, r in enumerate(ROBOTS):
+            # body cube: in <r>/base_link at z 0.125, placed through /tf_static and /tf at `when`
+            odom = max((o for o in msgs[f"/{r}/odom"] if _stamp(o.header) <= when * 1e9), key=lambda o: _stamp(o.header))
+            body = prims[("robot", j)].points[0]
+            np.testing.assert_allclose(body, [odom.pose.pose.position.x, odom.pose.pose.position.y, 0.125], atol=1e-9)
+            np.testing.assert_allclose(prims[("label", j)].points[0][2], 1.0, atol=1e-12)
+        phase_then = shapes[max(s for s in shapes if s <= when * 1e9)].phase
+        assert (("ipf_zero_set", 0) in prims) == (phase_then == 1)
+        assert ("curve", 0) in prims and ("leader_path", 0) in prims
+        assert {"ugv1/base_link", "leader/base_link"} <= set(sc.frames)
+    # a layout naming a topic the bag lacks: exit 2, one line naming it
+    bad = json.loads(layout.read_text())
+    bad["configById"]["Plot!ex"]["paths"][0]["value"] = "/ugv9/tracking.e_x"
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    assert render.main([str(out / "bag"), "--layout", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x.png")]) == 2

@@ -29,6 +29,7 @@ ENTRY_POINTS = [
     ("replay", "uav_ugv_formation.bag.replay:main"),
     ("report", "uav_ugv_formation.bag.report:main"),
     ("uav-ugv-report", "uav_ugv_formation.bag.report:main"),
+    ("render_scene", "uav_ugv_formation.bag.scene:main"),    # the Foxglove layout of a bag, as a PNG
 ]
 
 setup(
