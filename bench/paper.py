@@ -9,6 +9,8 @@ time and the final distance to the curve per robot; then Sec. 7.2 Experiments 1 
 (Robotino geometry, virtual leader). With --graph it also runs both cases of Sec. 7.1
 through the full node graph (scripts/run_scenario.sh) for the scenario's own seed and
 prints the largest difference to the batch simulator. Prints figures; asserts nothing.
+Progress and remaining time go to stderr (bench/progress.py): one updating line on a
+terminal, plain lines otherwise.
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "uav_ugv_formation"))
+sys.path.insert(0, str(REPO / "bench"))
 
 from uav_ugv_formation.core.metrics import PAPER_TABLE2, TABLE2_ROWS  # noqa: E402
 from uav_ugv_formation.core.scenario import load_scenario  # noqa: E402
@@ -33,10 +36,25 @@ from uav_ugv_formation.core.sim import simulate  # noqa: E402
 
 from dataclasses import replace  # noqa: E402
 
+from progress import Progress  # noqa: E402
+
+# Progress weights: estimated seconds of one batch run of Sec. 7.1 / 7.2 and of one graph run.
+W_BATCH, W_ROBOTINO, W_GRAPH = 1.5, 1.0, 30.0
+BAR: Progress | None = None
+
+
+def _advance(units: float, what: str) -> None:
+    if BAR is not None:
+        BAR.advance(units, what)
+
 
 def run_seeds(config: Path, case: int, seeds: list[int]) -> list[dict]:
     base = load_scenario(config, case=case)
-    return [simulate(replace(base, seed=s)).summary() for s in seeds]
+    out = []
+    for s in seeds:
+        out.append(simulate(replace(base, seed=s)).summary())
+        _advance(W_BATCH, f"case {case}, seed {s}")
+    return out
 
 
 def table(case: int, runs: list[dict]) -> dict:
@@ -65,6 +83,7 @@ def table(case: int, runs: list[dict]) -> dict:
 
 def robotino(name: str) -> dict:
     s = simulate(load_scenario(REPO / "config" / f"{name}.yaml")).summary()
+    _advance(W_ROBOTINO, name)
     d = s["deployment"]
     line = (f"{name}: switch {d['switch_time_s']:.2f} s, final distance "
             + ", ".join(f"{n} {v * 100:.2f} cm" for n, v in d["final_distance_m"].items()))
@@ -83,6 +102,7 @@ def graph(case: int) -> dict:
         p = subprocess.run([str(REPO / "scripts" / "run_scenario.sh"), str(config), "--out", tmp, "--quiet"],
                            capture_output=True, text=True, env=env)
         wall = time.perf_counter() - t0
+        _advance(W_GRAPH, f"graph, case {case}")
         if p.returncode != 0:
             print(p.stdout, p.stderr)
             return {"error": p.returncode}
@@ -100,6 +120,9 @@ def main() -> None:
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "paper.json"))
     args = ap.parse_args()
     seeds = list(range(7, 7 + args.seeds))
+    global BAR
+    BAR = Progress("paper", 2 * len(seeds) * W_BATCH + 2 * W_ROBOTINO + (2 * W_GRAPH if args.graph else 0)).guard()
+    BAR.update(0.0, f"case 1, seed {seeds[0]}")
     res: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                              "platform": platform.platform()}, "seeds": seeds}
     for case in (1, 2):
@@ -108,6 +131,7 @@ def main() -> None:
     res["robotino"] = {n: robotino(n) for n in ("robotino_exp1", "robotino_exp2")}
     if args.graph:
         res["graph"] = {c: graph(c) for c in (1, 2)}
+    BAR.close("done")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=2, default=float))
     print(f"\nwritten {args.out}")

@@ -1,7 +1,7 @@
 """Speed-and-scale benchmark of the node graph (issue 6): prints tables, writes bench/results/perf.json.
 
     source .venv/bin/activate && source install/setup.bash
-    python bench/perf.py [--parts platform,rtf,latency,batch,core,floor] [--sizes 3,6,12,20]
+    python bench/perf.py [--parts platform,rtf,latency,batch,core,floor,viz] [--sizes 3,6,12,20]
                          [--record both|on|off] [--compose none,robot,all] [--latency-tvf-s 45] [--ring-hops 2,4,5]
                          [--domain 190] [--out bench/results/perf.json]
 
@@ -27,6 +27,14 @@ latency part: N = 3 and tvf.duration_s 45), compare_with none. Parts:
   conversions and rclpy (de)serialisation.
 * floor: bare rclpy Odometry round trips over the same transport (Fast DDS,
   same QoS) through rings of bench/probe.py processes; ratio graph step / floor.
+* viz (not in the default --parts): what the 3-D view costs, N = 3, recorded,
+  per --viz-compose value: run_scenario.sh --viz none (visualizer idle), tf,
+  all, and all with --foxglove and one WebSocket client subscribed to every
+  channel: lockstep RTF, CPU of the visualizer and of the bridge per step,
+  bag bytes per simulated second, messages and bytes the client got.
+
+Progress and remaining time go to stderr (bench/progress.py): one updating
+line on a terminal, plain lines otherwise.
 
 Timings are noisy on small machines: medians are reported, and the machine is
 recorded. Prints figures; asserts nothing; not a test.
@@ -56,11 +64,34 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "uav_ugv_formation"))
+sys.path.insert(0, str(REPO / "bench"))
+from progress import Progress  # noqa: E402
 PROBE = REPO / "bench" / "probe.py"
 BASE_CONFIG = REPO / "config" / "sim_case2.yaml"
 TICK = os.sysconf("SC_CLK_TCK")
 PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 DONE_RE = re.compile(r"done: (\d+) steps, ([0-9.]+) s simulated in ([0-9.]+) s wall")
+PLANT_T_RE = re.compile(rb"t = +([0-9.]+) s")
+BAR: Optional[Progress] = None      # set by main()
+
+
+class Work:
+    """One unit of the benchmark's progress: ``weight`` (estimated seconds), fractions inside it."""
+
+    def __init__(self, weight: float, what: str) -> None:
+        self.weight, self.what = weight, what
+
+    def __enter__(self) -> "Work":
+        self.base = BAR.done if BAR is not None else 0.0
+        self.fraction(0.0)
+        return self
+
+    def fraction(self, f: float) -> None:
+        if BAR is not None:
+            BAR.update(self.base + self.weight * min(max(f, 0.0), 1.0), self.what)
+
+    def __exit__(self, *exc) -> None:
+        self.fraction(1.0)
 
 
 # ----------------------------------------------------------------------------- machine, scenarios
@@ -140,7 +171,7 @@ def label_of(cmdline: list[str]) -> str:
 
 
 NODE_KINDS = ("ugv_plant", "quadrotor_leader", "efd_shape_broadcaster", "formation_controller",
-              "torque_controller", "recorder", "composed")
+              "torque_controller", "recorder", "composed", "formation_visualizer", "foxglove_bridge")
 
 
 def node_kind(label: str) -> str:
@@ -234,10 +265,12 @@ class Monitor:
 
 
 def run_graph(config: Path, out: Path, domain: int, record: bool, mode: str = "lockstep",
-              compose: str = "none") -> dict:
-    """One scripts/run_scenario.sh run under the monitor."""
+              compose: str = "none", extra: tuple[str, ...] = (), work: Optional[Work] = None,
+              expect_sim_s: float = 13.16) -> dict:
+    """One scripts/run_scenario.sh run under the monitor (``extra``: more run_scenario options)."""
     cmd = [str(REPO / "scripts" / "run_scenario.sh"), str(config), "--out", str(out), "--quiet", "--mode", mode]
     cmd += ["--compose", compose]          # explicit: run_scenario's default (auto) composes above 8 robots
+    cmd += list(extra)
     if not record:
         cmd.append("--no-record")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -253,9 +286,13 @@ def run_graph(config: Path, out: Path, domain: int, record: bool, mode: str = "l
             while proc.poll() is None:
                 time.sleep(1.0)
                 try:
-                    late = re.search(r"step \d+: no command from .*", plant_log.read_text())
+                    text = plant_log.read_text()
+                    late = re.search(r"step \d+: no command from .*", text)
                 except OSError:
-                    late = None
+                    text, late = "", None
+                if work is not None:          # the plant's last progress line: simulated time so far
+                    ts = PLANT_T_RE.findall(text.encode())
+                    work.fraction(float(ts[-1]) / expect_sim_s if ts else 0.0)
                 if late and not stalled:       # a robot's loop is broken: lockstep would crawl at step_timeout_s
                     stalled = late.group(0)
                     proc.send_signal(signal.SIGTERM)
@@ -321,7 +358,8 @@ def part_rtf(sizes: list[int], records: list[bool], tmp: Path, domain: int, comp
                 key = f"N{n}_{'record' if rec else 'norecord'}" + ("" if compose == "none" else f"_compose_{compose}")
                 print(f"[perf] rtf: N = {n}, {'with' if rec else 'without'} recording, compose {compose} ...",
                       flush=True)
-                r = run_graph(config, tmp / key, domain, rec, compose=compose)
+                with Work(rtf_weight(n), f"rtf N = {n}, {'rec' if rec else 'no rec'}, compose {compose}") as w:
+                    r = run_graph(config, tmp / key, domain, rec, compose=compose, work=w)
                 out[key] = {"n": n, "record": rec, "compose": compose, **r}
                 if "error" in r:
                     print(f"[perf]   failed (status {r['returncode']}):\n{r['error']}")
@@ -379,7 +417,9 @@ def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -
                              env=ros_env(domain), stdout=subprocess.PIPE, text=True)
     try:
         probe.stdout.readline()                    # "ready"
-        run = run_graph(config, tmp / f"latency_run_{compose}", domain, record, mode="realtime", compose=compose)
+        with Work(latency_weight(tvf_s), f"latency, realtime, compose {compose}") as w:
+            run = run_graph(config, tmp / f"latency_run_{compose}", domain, record, mode="realtime", compose=compose,
+                            work=w, expect_sim_s=tvf_s + 8.14)
     finally:
         probe.send_signal(signal.SIGTERM)
         try:
@@ -441,6 +481,134 @@ def _latency(tmp: Path, domain: int, tvf_s: float, record: bool, compose: str) -
           "RTF < 1: the plant's wall-clock timer fell behind;\n  the same latency from the probe's receive times: "
           f"p50 {r['p50_ms']:.2f} ms, p99 {r['p99_ms']:.2f} ms, max {r['max_ms']:.1f} ms")
     return res
+
+
+# ----------------------------------------------------------------------------- part: viz
+class FoxgloveClient:
+    """A Foxglove WebSocket client in a thread: subscribes to every advertised channel, counts what arrives."""
+
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self.messages = 0
+        self.bytes = 0
+        self.channels: set[int] = set()
+        self.error = ""
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def __enter__(self) -> "FoxgloveClient":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join(timeout=10)
+
+    def _run(self) -> None:
+        import websocket
+        ws = None
+        while ws is None and not self._stop.is_set():
+            try:
+                ws = websocket.create_connection(f"ws://127.0.0.1:{self.port}", subprotocols=["foxglove.sdk.v1"],
+                                                 timeout=0.5)
+            except (OSError, websocket.WebSocketException):
+                self._stop.wait(0.2)
+        while ws is not None and not self._stop.is_set():
+            try:
+                opcode, frame = ws.recv_data()
+            except websocket.WebSocketTimeoutException:
+                continue
+            except (OSError, websocket.WebSocketException) as exc:     # the bridge stopped at the end of the run
+                self.error = str(exc)
+                break
+            if opcode == websocket.ABNF.OPCODE_TEXT:
+                op = json.loads(frame)
+                if op.get("op") == "advertise":
+                    new = [c["id"] for c in op["channels"] if c["id"] not in self.channels]
+                    self.channels.update(new)
+                    if new:
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": c, "channelId": c}
+                                                                                 for c in new]}))
+            elif opcode == websocket.ABNF.OPCODE_BINARY and frame[:1] == b"\x01":
+                self.messages += 1
+                self.bytes += len(frame) - 13
+        if ws is not None:
+            ws.close()
+
+
+VIZ_MODES = (("none", False), ("tf", False), ("all", False), ("all", True))
+
+
+def part_viz(tmp: Path, domain: int, composes: list[str]) -> dict:
+    config = make_scenario(tmp, 3)
+    out: dict = {}
+    for compose in composes:
+        for viz, bridge in VIZ_MODES:
+            key = f"viz_{viz}{'_bridge' if bridge else ''}_compose_{compose}"
+            what = f"viz {viz}{' + foxglove bridge and a client' if bridge else ''}, compose {compose}"
+            print(f"[perf] viz: N = 3, recorded, --viz {viz}{' --foxglove' if bridge else ''}, compose {compose} ...",
+                  flush=True)
+            extra: tuple[str, ...] = ("--viz", viz)
+            client = None
+            if bridge:
+                import socket
+                with socket.socket() as sock:
+                    sock.bind(("127.0.0.1", 0))
+                    port = sock.getsockname()[1]
+                extra += ("--foxglove", "--foxglove-port", str(port))
+                client = FoxgloveClient(port)
+                client.__enter__()
+            try:
+                with Work(rtf_weight(3), what) as w:
+                    r = run_graph(config, tmp / key, domain, True, compose=compose, extra=extra, work=w)
+            finally:
+                if client is not None:
+                    client.__exit__(None, None, None)
+            res = {"viz": viz, "bridge": bridge, "compose": compose, **r}
+            mcap = tmp / key / "bag" / "bag_0.mcap"
+            if "error" not in r and mcap.exists():
+                res["bag_bytes"] = mcap.stat().st_size
+                res["bag_kib_per_sim_s"] = mcap.stat().st_size / 1024 / r["sim_s"]
+                for kind in ("formation_visualizer", "foxglove_bridge", "composed"):
+                    k = r["by_node"].get(kind)
+                    if k:
+                        res[f"{kind}_cpu_ms_per_step"] = 1e3 * k["cpu_stepping_s"] / r["steps"] / k["count"]
+                        res[f"{kind}_cpu_s"] = k["cpu_s"]
+            if client is not None:
+                res["client"] = {"messages": client.messages, "bytes": client.bytes, "channels": len(client.channels)}
+            out[key] = res
+            if "error" in r:
+                print(f"[perf]   failed (status {r['returncode']}):\n{r['error']}")
+            else:
+                print(f"[perf]   RTF {r['rtf']:.2f}, bag {res.get('bag_kib_per_sim_s', float('nan')):.0f} KiB per "
+                      f"simulated s" + (f", client got {client.messages} messages" if client else ""), flush=True)
+    rows = []
+    for r in out.values():
+        if "error" in r:
+            rows.append([r["compose"], r["viz"], "yes" if r["bridge"] else "no", "failed", "", "", "", "", ""])
+            continue
+        c = r.get("client", {})
+        rows.append([r["compose"], r["viz"], "yes" if r["bridge"] else "no", f"{r['rtf']:.2f}",
+                     f"{r['cpu_ms_per_step']:.2f}", f"{r.get('formation_visualizer_cpu_ms_per_step', float('nan')):.2f}",
+                     f"{r.get('foxglove_bridge_cpu_ms_per_step', float('nan')):.2f}",
+                     f"{r.get('bag_kib_per_sim_s', float('nan')):.0f}",
+                     f"{c.get('messages', '')} / {c.get('bytes', 0) / 2**20:.1f} MiB" if c else ""])
+    print_table("3-D view and live bridge, N = 3, lockstep, recorded (run_scenario.sh --viz V [--foxglove])",
+                ["compose", "--viz", "bridge", "RTF", "CPU ms/step (all)", "visualizer CPU ms/step",
+                 "bridge CPU ms/step", "bag KiB/sim s", "client got"], rows)
+    print("  --viz none: the visualizer only holds its publishers (the graph before the 3-D view, plus one idle "
+          "process);\n  bridge: run_scenario.sh --foxglove with one WebSocket client subscribed to every channel; "
+          "visualizer/bridge CPU: their process (compose none)")
+    return out
+
+
+def rtf_weight(n: int) -> float:
+    """Estimated seconds of one lockstep perf run of n robots (start-up, stepping, shutdown)."""
+    return 20.0 + 4.0 * n
+
+
+def latency_weight(tvf_s: float) -> float:
+    return 25.0 + tvf_s + 8.14
 
 
 # ----------------------------------------------------------------------------- part: batch
@@ -692,7 +860,8 @@ def ratios(res: dict) -> dict:
 # ----------------------------------------------------------------------------- main
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--parts", default="platform,rtf,latency,batch,core,floor")
+    ap.add_argument("--parts", default="platform,rtf,latency,batch,core,floor",
+                    help="comma list of platform, rtf, latency, batch, core, floor, viz")
     ap.add_argument("--platform-s", type=float, default=30.0, help="platform part: seconds of each loop")
     ap.add_argument("--sizes", default="3,6,12,20")
     ap.add_argument("--record", choices=("both", "on", "off"), default="both",
@@ -707,9 +876,10 @@ def main() -> None:
     ap.add_argument("--domain", type=int, default=190, help="ROS_DOMAIN_ID base (parts use base .. base+2)")
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "perf.json"))
     ap.add_argument("--keep", help="keep scenarios, logs and bags in this directory")
+    ap.add_argument("--viz-compose", default="none,all", help="viz part: comma list of --compose values")
     args = ap.parse_args()
     parts = [p.strip() for p in args.parts.split(",") if p.strip()]
-    unknown = set(parts) - {"platform", "rtf", "latency", "batch", "core", "floor"}
+    unknown = set(parts) - {"platform", "rtf", "latency", "batch", "core", "floor", "viz"}
     if unknown:
         ap.error(f"unknown parts: {', '.join(sorted(unknown))}")
     sizes = [int(s) for s in args.sizes.split(",")]
@@ -721,24 +891,37 @@ def main() -> None:
     m = res["machine"]
     print(f"machine: {m['nproc']} CPUs, {m['cpu']}, {m['mem_gib']} GiB, Python {m['python']}, {m['rmw']}, {m['date']}")
     t_start = time.perf_counter()
+    composes, lat_composes = args.compose.split(","), args.latency_compose.split(",")
+    hops = [int(h) for h in args.ring_hops.split(",")]
+    weights = {"platform": 2 * args.platform_s + 2, "batch": 2.0 * sum(sizes), "core": 6.0 * sum(sizes),
+               "floor": 8.0 * len(hops), "rtf": sum(rtf_weight(n) for n in sizes) * len(composes) * len(records),
+               "latency": latency_weight(args.latency_tvf_s) * len(lat_composes),
+               "viz": rtf_weight(3) * len(VIZ_MODES) * len(args.viz_compose.split(","))}
+    global BAR
+    BAR = Progress("perf", sum(weights[p] for p in parts)).guard()
     with tempfile.TemporaryDirectory(prefix="uav_perf_") as tmpdir:
         tmp = Path(args.keep).resolve() if args.keep else Path(tmpdir)
         tmp.mkdir(parents=True, exist_ok=True)
         if "platform" in parts:
-            res["platform"] = part_platform(args.platform_s)
+            with Work(weights["platform"], "platform"):
+                res["platform"] = part_platform(args.platform_s)
         if "batch" in parts:
-            res["batch"] = part_batch(sizes, tmp)
+            with Work(weights["batch"], "batch simulator"):
+                res["batch"] = part_batch(sizes, tmp)
         if "core" in parts:
-            res["core"] = part_core(sizes, tmp)
+            with Work(weights["core"], "core calls"):
+                res["core"] = part_core(sizes, tmp)
         if "floor" in parts:
-            res["floor"] = part_floor([int(h) for h in args.ring_hops.split(",")], tmp, args.domain + 2,
-                                      args.round_trips)
+            with Work(weights["floor"], "rclpy floor"):
+                res["floor"] = part_floor(hops, tmp, args.domain + 2, args.round_trips)
         if "rtf" in parts:
-            res["rtf"] = part_rtf(sizes, records, tmp, args.domain, args.compose.split(","))
+            res["rtf"] = part_rtf(sizes, records, tmp, args.domain, composes)
         if "latency" in parts:
-            res["latency"] = part_latency(tmp, args.domain + 1, args.latency_tvf_s, args.latency_record,
-                                          args.latency_compose.split(","))
+            res["latency"] = part_latency(tmp, args.domain + 1, args.latency_tvf_s, args.latency_record, lat_composes)
+        if "viz" in parts:
+            res["viz"] = part_viz(tmp, args.domain, args.viz_compose.split(","))
         res["ratio_graph_step_to_floor"] = ratios(res)
+    BAR.close("done")
     res["bench_wall_s"] = time.perf_counter() - t_start
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(res, indent=2, default=float))

@@ -3,7 +3,7 @@
 #
 #   scripts/run_scenario.sh CONFIG [--case 1|2] [--out DIR] [--mode lockstep|realtime]
 #                           [--compose auto|none|robot|all] [--no-record] [--quiet]
-#                           [--foxglove [--foxglove-host H] [--foxglove-port P]]
+#                           [--foxglove [--foxglove-host H] [--foxglove-port P]] [--viz all|tf|none]
 #
 # Starts the recorder (every topic of the graph into DIR/bag, rosbag2/MCAP), then
 # ugv_plant, quadrotor_leader, efd_shape_broadcaster, formation_visualizer (/tf, markers) and, per robot, a
@@ -19,7 +19,8 @@
 # plant. Ctrl-C or SIGTERM stops every process (SIGINT, then SIGKILL after 5 s) and
 # the bag is closed; nothing is left running. --foxglove also starts foxglove_bridge: the
 # Foxglove app opens ws://H:P (default ws://127.0.0.1:8765) during the run, with the
-# topics and layout of a recorded bag (config/foxglove/formation.json). Exit status: 0 when the run completed
+# topics and layout of a recorded bag (config/foxglove/formation.json). --viz: what
+# formation_visualizer sends (all: /tf, markers, diagnostics; tf: frames only; none: nothing). Exit status: 0 when the run completed
 # and its summary was written, 2 on a bad scenario, 1 otherwise.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -30,7 +31,7 @@ usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' 
 [[ "$1" == -h || "$1" == --help ]] && { usage; exit 0; }
 CONFIG="$(realpath "$1")"; shift
 CASE="" OUT="" MODE=lockstep QUIET=0 RECORD=1 COMPOSE=auto
-FOXGLOVE=0 FOXGLOVE_HOST=127.0.0.1 FOXGLOVE_PORT=8765
+FOXGLOVE=0 FOXGLOVE_HOST=127.0.0.1 FOXGLOVE_PORT=8765 VIZ=all
 while (($#)); do
     case "$1" in
         --case) CASE="$2"; shift 2 ;;
@@ -42,10 +43,12 @@ while (($#)); do
         --foxglove) FOXGLOVE=1; shift ;;
         --foxglove-host) FOXGLOVE_HOST="$2"; shift 2 ;;
         --foxglove-port) FOXGLOVE_PORT="$2"; shift 2 ;;
+        --viz) VIZ="$2"; shift 2 ;;
         *) echo "run_scenario.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
     esac
 done
 [[ "$COMPOSE" =~ ^(auto|none|robot|all)$ ]] || { echo "run_scenario.sh: --compose takes auto, none, robot or all" >&2; exit 2; }
+[[ "$VIZ" =~ ^(all|tf|none)$ ]] || { echo "run_scenario.sh: --viz takes all, tf or none" >&2; exit 2; }
 [[ "$FOXGLOVE_PORT" =~ ^[0-9]+$ && "$FOXGLOVE_PORT" -le 65535 ]] || { echo "run_scenario.sh: --foxglove-port takes a port number 0-65535, not '$FOXGLOVE_PORT'" >&2; exit 2; }
 uav_activate
 
@@ -115,6 +118,7 @@ trap on_signal INT TERM
 trap 'cleanup; stop_recorder' EXIT
 
 COMMON=(--scenario "$CONFIG" --case "$CASE" --mode "$MODE" -p "stats_dir:=$OUT/stats")
+VIZ_ARGS=(-p "viz_output:=$VIZ")
 RECORDER=""
 PLANT_ARGS=()
 if [[ $RECORD == 1 ]]; then
@@ -127,7 +131,7 @@ if [[ $RECORD == 1 ]]; then
 fi
 composed() {  # composed NODE... : several nodes in one process
     UAV_EXEC=1 run_exe uav_ugv_formation composed --scenario "$CONFIG" --case "$CASE" --mode "$MODE" \
-        -p "stats_dir:=$OUT/stats" -p "summary_path:=$SUMMARY" "${PLANT_ARGS[@]}" "$@"
+        -p "stats_dir:=$OUT/stats" -p "summary_path:=$SUMMARY" "${PLANT_ARGS[@]}" "${VIZ_ARGS[@]}" "$@"
 }
 if [[ "$COMPOSE" == all ]]; then
     start "graph (all nodes, one process)" "$OUT/logs/ugv_plant.log" composed all
@@ -138,7 +142,8 @@ else
     start quadrotor_leader "$OUT/logs/quadrotor_leader.log" "$HERE/run_quadrotor_leader.sh" "${COMMON[@]}"
     start efd_shape_broadcaster "$OUT/logs/efd_shape_broadcaster.log" "$HERE/run_efd_shape_broadcaster.sh" \
         "${COMMON[@]}" -p "summary_path:=$SUMMARY"
-    start formation_visualizer "$OUT/logs/formation_visualizer.log" "$HERE/run_formation_visualizer.sh" "${COMMON[@]}"
+    start formation_visualizer "$OUT/logs/formation_visualizer.log" "$HERE/run_formation_visualizer.sh" "${COMMON[@]}" \
+        "${VIZ_ARGS[@]}"
     for r in $ROBOTS; do
         if [[ "$COMPOSE" == robot ]]; then
             start "$r (controller and torque loop, one process)" "$OUT/logs/${r}.log" composed "robot@$r"

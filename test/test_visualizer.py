@@ -181,3 +181,19 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
     bad["configById"]["Plot!ex"]["paths"][0]["value"] = "/ugv9/tracking.e_x"
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     assert render.main([str(out / "bag"), "--layout", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_viz_tf_sends_frames_only(tmp_path):
+    """run_scenario.sh --viz tf: frames, no markers; the run and its recording complete."""
+    out = tmp_path / "run"
+    proc = run_scenario(_short(tmp_path), out, "--viz", "tf", env=graph_env())
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    counts = json.loads((out / "counts.json").read_text())
+    n_odom = counts["/ugv1/odom"]["published"]           # steps, plus the plant's resends (sent once as frames)
+    assert counts["/tf"]["published"] == counts["/tf"]["recorded"]
+    assert 4 * (n_odom - 5) <= counts["/tf"]["published"] <= 4 * n_odom     # 3 robots + the leader per step
+    assert counts["/tf_static"] == {"published": 1, "recorded": 1}
+    assert "/formation/markers" not in counts and "/diagnostics" not in counts
+    assert all(c["published"] == c["recorded"] for c in counts.values())
+    bad = run_scenario(_short(tmp_path), tmp_path / "bad", "--viz", "some", env=graph_env())
+    assert bad.returncode == 2 and "--viz takes all, tf or none" in bad.stderr

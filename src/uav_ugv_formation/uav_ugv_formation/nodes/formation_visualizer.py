@@ -20,6 +20,10 @@ publishes its own topics, so the lockstep run and its numbers are unchanged:
 * ``/diagnostics`` with the markers: one status per robot (OK, WARN when its
   leader state is stale, ERROR when its error is not finite) and one for the leader.
 
+Parameter ``viz_output``: ``all`` (default), ``tf`` (frames only), ``none``
+(publishers only, nothing sent: the graph and its topic list stay the same,
+for measuring what the view costs, ``run_scenario.sh --viz``).
+
 Geometry in ``core/viz.py``; messages in ``ros/markers.py``. Markers are
 stamped with the step's time, so the view of a recorded bag is the run's.
 Exits 0 ``linger_s`` (wall) after the shape reports PHASE_DONE, with one last
@@ -32,6 +36,7 @@ from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+from std_msgs.msg import UInt8
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
@@ -39,12 +44,13 @@ from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, Trac
 from visualization_msgs.msg import MarkerArray
 
 from ..core import viz
+from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..ros import markers as mk
 from ..ros import topics
 from ..ros.convert import StepClock, shape_sample
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS
 
 # tf2's own profiles (tf2_ros TransformBroadcaster / StaticTransformBroadcaster)
 TF_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -61,6 +67,10 @@ class FormationVisualizer(GraphNode):
         self.declare_parameter("curve_points", 120)
         self.declare_parameter("zero_set_cells", 64)
         self.declare_parameter("linger_s", 0.5)
+        self.declare_parameter("viz_output", "all")
+        self.output = str(self.get_parameter("viz_output").value)
+        if self.output not in ("all", "tf", "none"):
+            raise ScenarioError("viz_output", f"must be 'all', 'tf' or 'none', got {self.output!r}")
         sc = self.sc
         self.clock = StepClock(sc.dt)
         self.names = list(sc.robot_names)
@@ -86,13 +96,17 @@ class FormationVisualizer(GraphNode):
         self.zero_set = None
         self.zero_set_shown = False
         self.done_at: Optional[float] = None
-        for n in self.names:
-            self.create_subscription(Odometry, topics.robot_topic(n, topics.ODOM),
-                                     lambda m, n=n: self.on_odom(n, m), CONTROL_QOS)
-            self.create_subscription(TrackingState, topics.robot_topic(n, topics.TRACKING),
-                                     lambda m, n=n: self.on_tracking(n, m), CONTROL_QOS)
-        self.create_subscription(LeaderStateMsg, topics.LEADER_STATE, self.on_leader, CONTROL_QOS)
-        self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
+        self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
+        if self.output in ("all", "tf"):
+            for n in self.names:
+                self.create_subscription(Odometry, topics.robot_topic(n, topics.ODOM),
+                                         lambda m, n=n: self.on_odom(n, m), CONTROL_QOS)
+            self.create_subscription(LeaderStateMsg, topics.LEADER_STATE, self.on_leader, CONTROL_QOS)
+        if self.output == "all":
+            for n in self.names:
+                self.create_subscription(TrackingState, topics.robot_topic(n, topics.TRACKING),
+                                         lambda m, n=n: self.on_tracking(n, m), CONTROL_QOS)
+            self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
         self.create_timer(0.05, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # ------------------------------------------------------------------ frames
@@ -116,7 +130,9 @@ class FormationVisualizer(GraphNode):
     # ------------------------------------------------------------------ markers
     def on_shape(self, msg: FormationShape) -> None:
         _keep(self.shapes, self.clock.step_of(msg.header.stamp), msg)
-        if msg.phase == PHASE_DONE and self.done_at is None:
+
+    def on_phase(self, msg: UInt8) -> None:
+        if msg.data == PHASE_DONE and self.done_at is None:
             self.done_at = time.monotonic()
 
     def on_tracking(self, name: str, msg: TrackingState) -> None:
