@@ -539,63 +539,71 @@ class FoxgloveClient:
 VIZ_MODES = (("none", False), ("tf", False), ("all", False), ("all", True))
 
 
-def part_viz(tmp: Path, domain: int, composes: list[str]) -> dict:
+def part_viz(tmp: Path, domain: int, composes: list[str], repeat: int = 1) -> dict:
+    """Each (compose, mode) run ``repeat`` times, the modes interleaved (load drifts); medians in the table."""
     config = make_scenario(tmp, 3)
     out: dict = {}
-    for compose in composes:
-        for viz, bridge in VIZ_MODES:
-            key = f"viz_{viz}{'_bridge' if bridge else ''}_compose_{compose}"
-            what = f"viz {viz}{' + foxglove bridge and a client' if bridge else ''}, compose {compose}"
-            print(f"[perf] viz: N = 3, recorded, --viz {viz}{' --foxglove' if bridge else ''}, compose {compose} ...",
-                  flush=True)
-            extra: tuple[str, ...] = ("--viz", viz)
-            client = None
-            if bridge:
-                import socket
-                with socket.socket() as sock:
-                    sock.bind(("127.0.0.1", 0))
-                    port = sock.getsockname()[1]
-                extra += ("--foxglove", "--foxglove-port", str(port))
-                client = FoxgloveClient(port)
-                client.__enter__()
-            try:
-                with Work(rtf_weight(3), what) as w:
-                    r = run_graph(config, tmp / key, domain, True, compose=compose, extra=extra, work=w)
-            finally:
-                if client is not None:
-                    client.__exit__(None, None, None)
-            res = {"viz": viz, "bridge": bridge, "compose": compose, **r}
-            mcap = tmp / key / "bag" / "bag_0.mcap"
-            if "error" not in r and mcap.exists():
-                res["bag_bytes"] = mcap.stat().st_size
-                res["bag_kib_per_sim_s"] = mcap.stat().st_size / 1024 / r["sim_s"]
-                for kind in ("formation_visualizer", "foxglove_bridge", "composed"):
-                    k = r["by_node"].get(kind)
-                    if k:
-                        res[f"{kind}_cpu_ms_per_step"] = 1e3 * k["cpu_stepping_s"] / r["steps"] / k["count"]
-                        res[f"{kind}_cpu_s"] = k["cpu_s"]
+    for rep, compose, (viz, bridge) in ((r, c, m) for r in range(repeat) for c in composes for m in VIZ_MODES):
+        key = f"viz_{viz}{'_bridge' if bridge else ''}_compose_{compose}_run{rep + 1}"
+        what = f"viz {viz}{' + foxglove bridge and a client' if bridge else ''}, compose {compose}"
+        print(f"[perf] viz: N = 3, recorded, --viz {viz}{' --foxglove' if bridge else ''}, compose {compose} ...",
+              flush=True)
+        extra: tuple[str, ...] = ("--viz", viz)
+        client = None
+        if bridge:
+            import socket
+            with socket.socket() as sock:
+                sock.bind(("127.0.0.1", 0))
+                port = sock.getsockname()[1]
+            extra += ("--foxglove", "--foxglove-port", str(port))
+            client = FoxgloveClient(port)
+            client.__enter__()
+        try:
+            with Work(rtf_weight(3), what) as w:
+                r = run_graph(config, tmp / key, domain, True, compose=compose, extra=extra, work=w)
+        finally:
             if client is not None:
-                res["client"] = {"messages": client.messages, "bytes": client.bytes, "channels": len(client.channels)}
-            out[key] = res
-            if "error" in r:
-                print(f"[perf]   failed (status {r['returncode']}):\n{r['error']}")
-            else:
-                print(f"[perf]   RTF {r['rtf']:.2f}, bag {res.get('bag_kib_per_sim_s', float('nan')):.0f} KiB per "
-                      f"simulated s" + (f", client got {client.messages} messages" if client else ""), flush=True)
-    rows = []
-    for r in out.values():
+                client.__exit__(None, None, None)
+        res = {"viz": viz, "bridge": bridge, "compose": compose, "run": rep + 1, **r}
+        mcap = tmp / key / "bag" / "bag_0.mcap"
+        if "error" not in r and mcap.exists():
+            res["bag_bytes"] = mcap.stat().st_size
+            res["bag_kib_per_sim_s"] = mcap.stat().st_size / 1024 / r["sim_s"]
+            for kind in ("formation_visualizer", "foxglove_bridge", "composed"):
+                k = r["by_node"].get(kind)
+                if k:
+                    res[f"{kind}_cpu_ms_per_step"] = 1e3 * k["cpu_stepping_s"] / r["steps"] / k["count"]
+                    res[f"{kind}_cpu_s"] = k["cpu_s"]
+        if client is not None:
+            res["client"] = {"messages": client.messages, "bytes": client.bytes, "channels": len(client.channels)}
+        out[key] = res
         if "error" in r:
-            rows.append([r["compose"], r["viz"], "yes" if r["bridge"] else "no", "failed", "", "", "", "", ""])
-            continue
-        c = r.get("client", {})
-        rows.append([r["compose"], r["viz"], "yes" if r["bridge"] else "no", f"{r['rtf']:.2f}",
-                     f"{r['cpu_ms_per_step']:.2f}", f"{r.get('formation_visualizer_cpu_ms_per_step', float('nan')):.2f}",
-                     f"{r.get('foxglove_bridge_cpu_ms_per_step', float('nan')):.2f}",
-                     f"{r.get('bag_kib_per_sim_s', float('nan')):.0f}",
-                     f"{c.get('messages', '')} / {c.get('bytes', 0) / 2**20:.1f} MiB" if c else ""])
-    print_table("3-D view and live bridge, N = 3, lockstep, recorded (run_scenario.sh --viz V [--foxglove])",
-                ["compose", "--viz", "bridge", "RTF", "CPU ms/step (all)", "visualizer CPU ms/step",
-                 "bridge CPU ms/step", "bag KiB/sim s", "client got"], rows)
+            print(f"[perf]   failed (status {r['returncode']}):\n{r['error']}")
+        else:
+            print(f"[perf]   RTF {r['rtf']:.2f}, bag {res.get('bag_kib_per_sim_s', float('nan')):.0f} KiB per "
+                  f"simulated s" + (f", client got {client.messages} messages" if client else ""), flush=True)
+    rows = []
+    summary: dict = {}
+    for compose, (viz, bridge) in ((c, m) for c in composes for m in VIZ_MODES):
+        runs = [r for r in out.values() if (r["compose"], r["viz"], r["bridge"]) == (compose, viz, bridge)]
+        ok = [r for r in runs if "error" not in r]
+        med = {k: float(np.median([r.get(k, float("nan")) for r in ok])) if ok else float("nan")
+               for k in ("rtf", "cpu_ms_per_step", "formation_visualizer_cpu_ms_per_step",
+                         "foxglove_bridge_cpu_ms_per_step", "bag_kib_per_sim_s")}
+        clients = [r["client"] for r in ok if "client" in r]
+        summary[f"{compose}_{viz}{'_bridge' if bridge else ''}"] = {"runs": len(runs), "ok": len(ok), **med,
+                                                                    "rtf_all": [r["rtf"] for r in ok]}
+        rows.append([compose, viz, "yes" if bridge else "no", f"{len(ok)}/{len(runs)}", f"{med['rtf']:.2f}",
+                     " ".join(f"{r['rtf']:.2f}" for r in ok), f"{med['cpu_ms_per_step']:.2f}",
+                     f"{med['formation_visualizer_cpu_ms_per_step']:.2f}",
+                     f"{med['foxglove_bridge_cpu_ms_per_step']:.2f}", f"{med['bag_kib_per_sim_s']:.0f}",
+                     (f"{int(np.median([c['messages'] for c in clients]))} / "
+                      f"{np.median([c['bytes'] for c in clients]) / 2**20:.1f} MiB") if clients else ""])
+    out["summary"] = summary
+    print_table("3-D view and live bridge, N = 3, lockstep, recorded (run_scenario.sh --viz V [--foxglove]); "
+                "medians over runs",
+                ["compose", "--viz", "bridge", "ok", "RTF", "RTF each run", "CPU ms/step (all)",
+                 "visualizer CPU ms/step", "bridge CPU ms/step", "bag KiB/sim s", "client got"], rows)
     print("  --viz none: the visualizer only holds its publishers (the graph before the 3-D view, plus one idle "
           "process);\n  bridge: run_scenario.sh --foxglove with one WebSocket client subscribed to every channel; "
           "visualizer/bridge CPU: their process (compose none)")
@@ -877,6 +885,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "perf.json"))
     ap.add_argument("--keep", help="keep scenarios, logs and bags in this directory")
     ap.add_argument("--viz-compose", default="none,all", help="viz part: comma list of --compose values")
+    ap.add_argument("--viz-repeat", type=int, default=3, help="viz part: runs of each configuration (interleaved)")
     args = ap.parse_args()
     parts = [p.strip() for p in args.parts.split(",") if p.strip()]
     unknown = set(parts) - {"platform", "rtf", "latency", "batch", "core", "floor", "viz"}
@@ -896,7 +905,7 @@ def main() -> None:
     weights = {"platform": 2 * args.platform_s + 2, "batch": 2.0 * sum(sizes), "core": 6.0 * sum(sizes),
                "floor": 8.0 * len(hops), "rtf": sum(rtf_weight(n) for n in sizes) * len(composes) * len(records),
                "latency": latency_weight(args.latency_tvf_s) * len(lat_composes),
-               "viz": rtf_weight(3) * len(VIZ_MODES) * len(args.viz_compose.split(","))}
+               "viz": rtf_weight(3) * len(VIZ_MODES) * len(args.viz_compose.split(",")) * args.viz_repeat}
     global BAR
     BAR = Progress("perf", sum(weights[p] for p in parts)).guard()
     with tempfile.TemporaryDirectory(prefix="uav_perf_") as tmpdir:
@@ -919,7 +928,7 @@ def main() -> None:
         if "latency" in parts:
             res["latency"] = part_latency(tmp, args.domain + 1, args.latency_tvf_s, args.latency_record, lat_composes)
         if "viz" in parts:
-            res["viz"] = part_viz(tmp, args.domain, args.viz_compose.split(","))
+            res["viz"] = part_viz(tmp, args.domain, args.viz_compose.split(","), args.viz_repeat)
         res["ratio_graph_step_to_floor"] = ratios(res)
     BAR.close("done")
     res["bench_wall_s"] = time.perf_counter() - t_start
