@@ -4,6 +4,7 @@
 #   UAV_ROOT              repo root
 #   uav_activate          activate .venv and source install/setup.bash (and, under
 #                         localhost-only discovery, config/fastdds_localhost.xml: see there)
+#   tf2_msgs_provider     the ROS prefix that has its own tf2_msgs (setup.sh skips ours then)
 #   run_exe PKG EXE ARGS  `ros2 run PKG EXE ARGS` when ros2 is on PATH, else the
 #                         executable colcon installed under install/ (UAV_EXEC=1: exec it)
 #   run_node EXE OPTIONS  one node of uav_ugv_formation with --ns/--scenario/... turned into --ros-args
@@ -28,6 +29,21 @@ uav_activate() {
           -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]]; then
         export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_localhost.xml"
     fi
+    return 0
+}
+
+# tf2_msgs_provider: the prefix of AMENT_PREFIX_PATH (other than this workspace's install/)
+# whose share/ has tf2_msgs, i.e. a ROS install that brings its own; empty if none.
+# scripts/setup.sh then does not build src/tf2_msgs (system mode), so it never shadows it.
+tf2_msgs_provider() {
+    local p prefixes
+    IFS=: read -r -a prefixes <<<"${AMENT_PREFIX_PATH:-}"
+    for p in "${prefixes[@]}"; do
+        if [[ -n "$p" && "$(realpath -m "$p")" != "$(realpath -m "$UAV_ROOT/install")" && -f "$p/share/tf2_msgs/package.xml" ]]; then
+            echo "$p"
+            return 0
+        fi
+    done
     return 0
 }
 

@@ -140,14 +140,13 @@ fi
 # needs): ours is not built, so it never shadows the real package in install/.
 SKIP_ARGS=()
 if [[ "$mode" == system ]]; then
-    IFS=: read -r -a _prefixes <<<"${AMENT_PREFIX_PATH:-}"
-    for _p in "${_prefixes[@]}"; do
-        if [[ -n "$_p" && "$_p" != "$ROOT/install" && -f "$_p/share/tf2_msgs/package.xml" ]]; then
-            SKIP_ARGS=(--packages-skip tf2_msgs)
-            log "build: tf2_msgs from $_p (src/tf2_msgs not built)"
-            break
-        fi
-    done
+    # shellcheck source=scripts/_common.sh
+    source "$ROOT/scripts/_common.sh"
+    tf2_prefix="$(tf2_msgs_provider)"
+    if [[ -n "$tf2_prefix" ]]; then
+        SKIP_ARGS=(--packages-skip tf2_msgs)
+        log "build: tf2_msgs from $tf2_prefix (src/tf2_msgs not built)"
+    fi
 fi
 build_hash="$( {
     echo "$req_hash" "${SKIP_ARGS[*]}"

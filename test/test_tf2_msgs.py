@@ -96,3 +96,24 @@ def test_cdr_round_trip_with_rosbags():
     again = deserialize_message(bytes(store.serialize_cdr(decoded, "tf2_msgs/msg/TFMessage")), TFMessage)
     assert again == msg
     assert TF2Error.TRANSFORM_ERROR == 6
+
+
+def test_a_ros_install_with_tf2_msgs_is_not_shadowed(tmp_path):
+    """System mode: setup.sh builds src/tf2_msgs only when no other prefix provides tf2_msgs."""
+    import subprocess
+
+    repo = Path(__file__).resolve().parents[1]
+    jazzy = tmp_path / "opt_ros_jazzy"
+    (jazzy / "share" / "tf2_msgs").mkdir(parents=True)
+    (jazzy / "share" / "tf2_msgs" / "package.xml").write_text("<package><name>tf2_msgs</name></package>")
+
+    def provider(prefixes: list) -> str:
+        cmd = 'source scripts/_common.sh; tf2_msgs_provider'
+        env = dict(os.environ, AMENT_PREFIX_PATH=":".join(str(p) for p in prefixes))
+        return subprocess.run(["bash", "-c", cmd], cwd=repo, env=env, capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    assert provider([repo / "install", tmp_path / "none", jazzy]) == str(jazzy)
+    assert provider([repo / "install", repo / ".venv"]) == ""            # wheels: ours is the only one
+    setup = (repo / "scripts" / "setup.sh").read_text()
+    assert 'tf2_prefix="$(tf2_msgs_provider)"' in setup and "SKIP_ARGS=(--packages-skip tf2_msgs)" in setup
