@@ -50,9 +50,13 @@ def _value(tn, rng):
         inner = tn[len("sequence<"):-1].split(",")[0] if tn.startswith("sequence<") else tn.split("[")[0]
         n = int(tn.split("[")[1][:-1]) if tn.endswith("]") else rng.randint(1, 4)
         return [_value(inner, rng) for _ in range(n)]
-    if tn in ("double", "float"):
+    if tn == "double":
         return rng.uniform(-1e3, 1e3)
-    if tn in ("uint8", "octet", "uint16", "uint32", "uint64"):
+    if tn == "float":       # float32 (ColorRGBA, UVCoordinate): a value float32 holds exactly
+        return float(np.float32(rng.uniform(-1e3, 1e3)))
+    if tn == "octet":
+        return bytes([rng.randint(1, 200)])
+    if tn in ("uint8", "uint16", "uint32", "uint64"):
         return rng.randint(1, 200)
     if tn.startswith("int"):
         return rng.randint(-100, 100)
@@ -80,8 +84,9 @@ def _filled(cls, rng):
 
 def _plain(x):
     """rclpy / mcap_ros2 message -> nested plain python (for comparison)."""
-    if hasattr(x, "get_fields_and_field_types"):
-        return {f: _plain(getattr(x, f)) for f in x.get_fields_and_field_types()}
+    if hasattr(x, "get_fields_and_field_types"):     # rclpy: a single `byte` (octet) is bytes of length 1
+        return {f: (getattr(x, f)[0] if tn == "octet" else _plain(getattr(x, f)))
+                for f, tn in x.get_fields_and_field_types().items()}
     if hasattr(x, "__slots__") and not isinstance(x, (str, bytes)):
         return {f: _plain(getattr(x, f)) for f in x.__slots__ if not f.startswith("_")}
     if isinstance(x, (list, tuple, array.array, np.ndarray, bytes)):
