@@ -17,7 +17,8 @@
 # to DIR/logs/, the run summary to DIR/summary.json, published-versus-recorded counts to DIR/counts.json (default DIR:
 # bags/<scenario>_case<C>_<time>/). Progress (simulated time, phase) comes from the
 # plant. Ctrl-C or SIGTERM stops every process (SIGINT, then SIGKILL after 5 s) and
-# the bag is closed; nothing is left running. --foxglove also starts foxglove_bridge: the
+# the bag is closed; nothing is left running. Exit 4 when the live view (--foxglove) died
+# during an otherwise complete run. --foxglove also starts foxglove_bridge: the
 # Foxglove app opens ws://H:P (default ws://127.0.0.1:8765) during the run, with the
 # topics and layout of a recorded bag (config/foxglove/formation.json). --viz: what
 # formation_visualizer sends (all: /tf, markers, diagnostics; tf: frames only; none: nothing). Exit status: 0 when the run completed
@@ -157,10 +158,12 @@ else
         fi
     done
 fi
+BRIDGE="" BRIDGE_RC=0
 if [[ $FOXGLOVE == 1 ]]; then   # live view: listens only, never waited for
     start "foxglove_bridge (ws://$FOXGLOVE_HOST:$FOXGLOVE_PORT)" "$OUT/logs/foxglove_bridge.log" \
         "$HERE/run_foxglove_bridge.sh" --scenario "$CONFIG" --case "$CASE" -p "host:=$FOXGLOVE_HOST" \
         -p "port:=$FOXGLOVE_PORT" -p use_sim_time:=true
+    BRIDGE=$!
 fi
 [[ $QUIET == 1 ]] || echo "[run] ${#PIDS[@]} processes; logs in $OUT/logs"
 
@@ -174,6 +177,9 @@ wait "$PLANT"
 PLANT_RC=$?
 set -e
 [[ $QUIET == 1 ]] || wait "$TAILPID" 2>/dev/null || true
+if [[ -n "$BRIDGE" ]] && ! kill -0 "$BRIDGE" 2>/dev/null; then   # the live view died during the run
+    wait "$BRIDGE" || BRIDGE_RC=$?
+fi
 # The other nodes exit by themselves on PHASE_DONE; give them (and the summary) a moment.
 for _ in $(seq 100); do
     [[ -f "$SUMMARY" ]] && break
@@ -215,3 +221,7 @@ if s["tvf"]["duration_s"] > 0:
     print(format_table2({s["case"]: rows}, s["robots"], with_paper=s["paper_table2"] is not None))
 PY
 echo "[run] summary: $SUMMARY"
+if [[ $BRIDGE_RC -ne 0 ]]; then   # the run is complete, the live view was not: node failure (core/status.py)
+    echo "[run] foxglove_bridge exited with status $BRIDGE_RC during the run: $(tail -n 1 "$OUT/logs/foxglove_bridge.log")" >&2
+    exit 4
+fi

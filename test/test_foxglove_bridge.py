@@ -119,3 +119,21 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
     assert all(c["published"] == c["recorded"] for c in counts.values()), counts
     log = (out / "logs" / "foxglove_bridge.log").read_text()
     assert f"ws://127.0.0.1:{port}" in log and "forwarded" in log
+
+
+def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
+    """Port taken: the run itself completes (recorded), run_scenario.sh exits 4 naming the bridge and the port."""
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        out = tmp_path / "run"
+        proc = subprocess.run([str(SCRIPTS / "run_scenario.sh"), str(_short(tmp_path)), "--out", str(out), "--quiet",
+                               "--foxglove", "--foxglove-port", str(port)],
+                              capture_output=True, text=True, env=graph_env(), timeout=600)
+    assert proc.returncode == 4, proc.stdout + proc.stderr
+    line = [ln for ln in proc.stderr.splitlines() if "foxglove_bridge exited" in ln]
+    assert len(line) == 1 and "status 2" in line[0] and f"ws://127.0.0.1:{port}" in line[0] and "port" in line[0]
+    counts = json.loads((out / "counts.json").read_text())
+    assert all(c["published"] == c["recorded"] for c in counts.values())     # nothing recorded was lost
+    assert (out / "summary.json").exists()
