@@ -10,6 +10,7 @@ Jazzy typestore, which shares no code with rclpy or the SDK.
 from __future__ import annotations
 
 import json
+import re
 import socket
 import struct
 import subprocess
@@ -137,3 +138,55 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
     counts = json.loads((out / "counts.json").read_text())
     assert all(c["published"] == c["recorded"] for c in counts.values())     # nothing recorded was lost
     assert (out / "summary.json").exists()
+
+
+def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
+    """--compose all, nothing recorded, the bridge started once the run is under way: /tf_static (sent at step 0,
+    when no reader outside the process was matched, so not written to DDS) still reaches it."""
+    import websocket
+
+    port = _free_port()
+    env = graph_env()
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(_short(tmp_path)), "--out", str(out),
+                             "--no-record", "--compose", "all"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    lines: list[str] = []
+    threading.Thread(target=lambda: [lines.append(line) for line in proc.stdout], daemon=True).start()
+    bridge = None
+    static = None
+    try:
+        deadline = time.monotonic() + 240
+        while not any(re.search(r"t = +[1-9][0-9.]* s", ln) for ln in lines) and time.monotonic() < deadline:
+            time.sleep(0.1)                                        # the plant is past step 0
+        assert proc.poll() is None, "".join(lines)
+        bridge = subprocess.Popen([str(SCRIPTS / "run_foxglove_bridge.sh"), "--scenario", str(_short(tmp_path)),
+                                   "-p", f"port:={port}", "-p", "use_sim_time:=true"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        ws = _connect(port, time.monotonic() + 120)
+        sub = None
+        while static is None and time.monotonic() < deadline:
+            try:
+                opcode, frame = ws.recv_data()
+            except websocket.WebSocketTimeoutException:
+                continue
+            if opcode == websocket.ABNF.OPCODE_TEXT:
+                op = json.loads(frame)
+                if op["op"] == "advertise" and sub is None:
+                    ch = next((c for c in op["channels"] if c["topic"] == "/tf_static"), None)
+                    if ch is not None:
+                        sub = 7
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": ch["id"]}]}))
+            elif opcode == websocket.ABNF.OPCODE_BINARY and struct.unpack_from("<I", frame, 1)[0] == sub:
+                static = ts.deserialize("tf2_msgs/msg/TFMessage", bytes(frame[13:]))
+        ws.close()
+    finally:
+        if bridge is not None:
+            stop(bridge)
+        try:
+            proc.wait(timeout=300)
+        except subprocess.TimeoutExpired:
+            stop(proc)
+    assert proc.returncode == 0, "".join(lines)
+    assert static is not None, "no /tf_static reached the live view"
+    assert sorted(t.child_frame_id for t in static.transforms) == ["ugv1/odom", "ugv2/odom", "ugv3/odom"]

@@ -61,7 +61,7 @@ def test_sec71_graph_matches_the_batch_simulator(tmp_path, case):
     counts = json.loads((tmp_path / "counts.json").read_text())
     assert len(counts) == (20 if case == 2 else 17)       # with the 3-D view's /tf, /tf_static, markers, diagnostics
     assert counts["/formation/phase"] == {"published": 3, "recorded": 3}    # deployment, TVF, done
-    assert counts["/tf_static"] == {"published": 1, "recorded": 1}
+    assert counts["/tf_static"]["published"] == counts["/tf_static"]["recorded"] >= 1    # again per later reader
     low_rate = {"/formation/phase", "/tf_static", "/formation/markers", "/diagnostics"}
     assert all(c["published"] == c["recorded"] > 1000 for t, c in counts.items() if t not in low_rate), counts
     assert counts["/formation/markers"]["published"] == counts["/formation/markers"]["recorded"] > 150   # 5 Hz

@@ -69,11 +69,12 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
     for m in bag.messages():
         msgs[m.topic].append(bag.decode(m))
 
-    # /tf_static: map -> <r>/odom, identity, once
-    (static,) = msgs["/tf_static"]
-    assert sorted((t.header.frame_id, t.child_frame_id) for t in static.transforms) == \
-        [("map", f"{r}/odom") for r in ROBOTS]
-    assert all(t.transform.rotation.w == 1.0 and t.transform.translation.x == 0.0 for t in static.transforms)
+    # /tf_static: map -> <r>/odom, identity (sent again only if a reader joins later)
+    assert 1 <= len(msgs["/tf_static"]) <= 3
+    for static in msgs["/tf_static"]:
+        assert sorted((t.header.frame_id, t.child_frame_id) for t in static.transforms) == \
+            [("map", f"{r}/odom") for r in ROBOTS]
+        assert all(t.transform.rotation.w == 1.0 and t.transform.translation.x == 0.0 for t in static.transforms)
 
     # /tf: each robot's odometry pose and the leader's pose, once per step, same stamp
     tf = defaultdict(dict)
@@ -192,7 +193,7 @@ def test_viz_tf_sends_frames_only(tmp_path):
     n_odom = counts["/ugv1/odom"]["published"]           # steps, plus the plant's resends (sent once as frames)
     assert counts["/tf"]["published"] == counts["/tf"]["recorded"]
     assert 4 * (n_odom - 5) <= counts["/tf"]["published"] <= 4 * n_odom     # 3 robots + the leader per step
-    assert counts["/tf_static"] == {"published": 1, "recorded": 1}
+    assert counts["/tf_static"]["published"] == counts["/tf_static"]["recorded"] >= 1
     assert "/formation/markers" not in counts and "/diagnostics" not in counts
     assert all(c["published"] == c["recorded"] for c in counts.values())
     bad = run_scenario(_short(tmp_path), tmp_path / "bad", "--viz", "some", env=graph_env())

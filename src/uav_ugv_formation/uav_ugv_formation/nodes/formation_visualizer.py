@@ -3,10 +3,12 @@
 Only listens to the graph (odometry, leader state, shape, tracking) and
 publishes its own topics, so the lockstep run and its numbers are unchanged:
 
-* ``/tf_static`` (latched, once, with the first odometry: in a composed process
-  a publisher writes to DDS only once a subscriber outside is matched, and the
-  plant starts only once the recorder is): ``map -> <r>/odom`` per robot
-  (identity: the odometry is in the world frame, REP 105);
+* ``/tf_static`` (latched, with the first odometry: the plant starts only once
+  the recorder is matched; again whenever more subscribers are matched than at
+  the last send, because in a composed process a publisher writes to DDS only
+  while a subscriber outside is matched, so a live view that joins later would
+  otherwise never get it): ``map -> <r>/odom`` per robot (identity: the
+  odometry is in the world frame, REP 105);
 * ``/tf``: ``<r>/odom -> <r>/base_link`` on each robot's odometry (its pose) and
   ``map -> leader/base_link`` on each leader state (ξ and attitude η), one
   TFMessage per input message, each step once (a resent step is not repeated);
@@ -86,6 +88,7 @@ class FormationVisualizer(GraphNode):
         self.marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, CONTROL_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CONTROL_QOS)
         self.static_sent = False
+        self.static_readers = 0
         self.last_tf: dict[str, int] = {}                 # frame -> last step sent
         self.tracking: dict[str, TrackingState] = {}
         self.shapes: dict[int, FormationShape] = {}       # by step: the markers of step k use the shape of k
@@ -117,10 +120,14 @@ class FormationVisualizer(GraphNode):
         self.last_tf[child] = k
         self.tf_pub.publish(mk.tf_message(stamp, [mk.pose_transform(parent, child, pose)]))
 
+    def send_static(self, stamp) -> None:
+        self.static_pub.publish(mk.tf_message(stamp, viz.static_frames(self.names)))
+        self.static_sent = True
+        self.static_readers = self.static_pub.get_subscription_count()
+
     def on_odom(self, name: str, msg: Odometry) -> None:
         if not self.static_sent:    # with the first odometry: the plant has seen the recorder matched
-            self.static_pub.publish(mk.tf_message(msg.header.stamp, viz.static_frames(self.names)))
-            self.static_sent = True
+            self.send_static(msg.header.stamp)
         self._send_tf(viz.base_frame(name), viz.odom_frame(name), msg.header.stamp, msg.pose.pose)
 
     def on_leader(self, msg: LeaderStateMsg) -> None:
@@ -146,6 +153,8 @@ class FormationVisualizer(GraphNode):
             self.next_marker = (k // self.marker_steps + 1) * self.marker_steps
 
     def on_timer(self) -> None:
+        if self.static_sent and self.static_pub.get_subscription_count() > self.static_readers:
+            self.send_static(self.clock.stamp(max(self.last_tf.values(), default=0)))
         if self.done_at is not None and time.monotonic() - self.done_at > self.linger:
             if self.tracking:
                 self.publish_markers(max(self.clock.step_of(t.header.stamp) for t in self.tracking.values()))
