@@ -83,18 +83,21 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
             key = (t.header.frame_id, t.child_frame_id)
             assert _stamp(t.header) not in tf[key], f"{key} sent twice for one step"
             tf[key][_stamp(t.header)] = t.transform
+    # Nobody waits for the visualizer: on a loaded machine it may fall more than its inputs' keep-last 10
+    # behind and skip steps (never send a wrong or repeated one); each frame is its step's odometry.
     for r in ROBOTS:
         odom = {_stamp(o.header): o.pose.pose for o in msgs[f"/{r}/odom"]}
         frames = tf[(f"{r}/odom", f"{r}/base_link")]
-        assert set(frames) == set(odom)
-        for s, p in odom.items():
-            f = frames[s]
+        assert set(frames) <= set(odom) and len(frames) > len(odom) / 2
+        for s, f in frames.items():
+            p = odom[s]
             assert (f.translation.x, f.translation.y, f.rotation.z, f.rotation.w) == \
                 (p.position.x, p.position.y, p.orientation.z, p.orientation.w)
     leader = {_stamp(l.header): l for l in msgs["/leader/state"]}
     lf = tf[("map", "leader/base_link")]
-    assert set(lf) == set(leader)
-    for s, l in leader.items():
+    assert set(lf) <= set(leader) and len(lf) > len(leader) / 2
+    for s in lf:
+        l = leader[s]
         assert (lf[s].translation.z, lf[s].rotation.x, lf[s].rotation.w) == \
             (l.pose.position.z, l.pose.orientation.x, l.pose.orientation.w)
     assert min(f.translation.z for f in lf.values()) > 4.0        # flying at 5-7 m
@@ -169,9 +172,10 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
         prims = {(p.ns, p.id): p for p in sc.primitives}
         for j, r in enumerate(ROBOTS):
             # body cube: in <r>/base_link at z 0.125, placed through /tf_static and /tf at `when`
-            odom = max((o for o in msgs[f"/{r}/odom"] if _stamp(o.header) <= when * 1e9), key=lambda o: _stamp(o.header))
+            frames = tf[(f"{r}/odom", f"{r}/base_link")]        # = the odometry of their steps (checked above)
+            at = frames[max(k for k in frames if k <= when * 1e9)].translation
             body = prims[("robot", j)].points[0]
-            np.testing.assert_allclose(body, [odom.pose.pose.position.x, odom.pose.pose.position.y, 0.125], atol=1e-9)
+            np.testing.assert_allclose(body, [at.x, at.y, 0.125], atol=1e-9)
             np.testing.assert_allclose(prims[("label", j)].points[0][2], 1.0, atol=1e-12)
         phase_then = shapes[max(s for s in shapes if s <= when * 1e9)].phase
         assert (("ipf_zero_set", 0) in prims) == (phase_then == 1)

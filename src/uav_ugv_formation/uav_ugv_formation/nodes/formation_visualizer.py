@@ -26,6 +26,11 @@ Parameter ``viz_output``: ``all`` (default), ``tf`` (frames only), ``none``
 (publishers only, nothing sent: the graph and its topic list stay the same,
 for measuring what the view costs, ``run_scenario.sh --viz``).
 
+Nothing waits for it: its inputs are keep-last 10 like every node's, so a
+visualizer that falls more than 10 steps behind (a stalled process on a loaded
+machine) skips those steps' frames and markers; it never sends a step twice or
+a step's frame from another step's message.
+
 Geometry in ``core/viz.py``; messages in ``ros/markers.py``. Markers are
 stamped with the step's time, so the view of a recorded bag is the run's.
 Exits 0 ``linger_s`` (wall) after the shape reports PHASE_DONE, with one last
