@@ -18,6 +18,7 @@ import threading
 import time
 
 import pytest
+import yaml
 
 from graph_util import SCRIPTS, graph_env, require_graph, stop
 from test_visualizer import _short
@@ -148,7 +149,11 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     port = _free_port()
     env = graph_env()
     out = tmp_path / "run"
-    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(_short(tmp_path)), "--out", str(out),
+    config = _short(tmp_path)
+    cfg = yaml.safe_load(config.read_text())
+    cfg["tvf"]["duration_s"] = 60.0          # alive while a slow bridge starts; stopped once the frames are in
+    config.write_text(yaml.safe_dump(cfg))
+    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(config), "--out", str(out),
                              "--no-record", "--compose", "all"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     lines: list[str] = []
@@ -160,7 +165,7 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
         while not any(re.search(r"t = +[1-9][0-9.]* s", ln) for ln in lines) and time.monotonic() < deadline:
             time.sleep(0.1)                                        # the plant is past step 0
         assert proc.poll() is None, "".join(lines)
-        bridge = subprocess.Popen([str(SCRIPTS / "run_foxglove_bridge.sh"), "--scenario", str(_short(tmp_path)),
+        bridge = subprocess.Popen([str(SCRIPTS / "run_foxglove_bridge.sh"), "--scenario", str(config),
                                    "-p", f"port:={port}", "-p", "use_sim_time:=true"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         ws = _connect(port, time.monotonic() + 120)
@@ -183,10 +188,7 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     finally:
         if bridge is not None:
             stop(bridge)
-        try:
-            proc.wait(timeout=300)
-        except subprocess.TimeoutExpired:
-            stop(proc)
-    assert proc.returncode == 0, "".join(lines)
+        stop(proc, timeout=60)          # SIGINT: run_scenario stops the graph (130), or it had ended (0)
+    assert proc.returncode in (0, 130), "".join(lines)
     assert static is not None, "no /tf_static reached the live view"
     assert sorted(t.child_frame_id for t in static.transforms) == ["ugv1/odom", "ugv2/odom", "ugv3/odom"]

@@ -107,11 +107,11 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
     tracking = {r: {_stamp(t.header): t for t in msgs[f"/{r}/tracking"]} for r in ROBOTS}
     arrays = msgs["/formation/markers"]
     stamps = [_stamp(a.markers[0].header) for a in arrays]
-    assert all(s % 200_000_000 == 0 for s in stamps[:-1])          # 0.2 s; the last one is the final state
+    assert all(s % 200_000_000 == 0 for s in stamps) and stamps == sorted(set(stamps))     # every 0.2 s, once
     saw_zero_set = saw_delete = saw_tvf_label = False
     for a, s in zip(arrays, stamps):
         by = {(m.ns, m.id): m for m in a.markers}
-        shape = shapes[s] if s in shapes else shapes[max(shapes)]
+        shape = shapes[s]                                           # the shape of that very step
         curve = by[("curve", 0)]
         pts = np.array([[p.x, p.y] for p in curve.points])
         assert len(pts) == 121 and np.array_equal(pts[0], pts[-1])
@@ -129,7 +129,7 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
                 assert z.action == 2 and shape.phase == 2
                 saw_delete = True
         for j, r in enumerate(ROBOTS):
-            t = tracking[r].get(s) or tracking[r][max(tracking[r])]     # the final array: latest states
+            t = tracking[r][s]
             ref = by[("reference", j)].pose.position
             assert (ref.x, ref.y) == (t.reference_pose.x, t.reference_pose.y)
             arrow = by[("error", j)].points
@@ -155,7 +155,7 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
         assert names == [f"formation: {r}" for r in ROBOTS] + ["formation: leader"]
         for st, r in zip(d.status, ROBOTS):
             values = {kv.key: kv.value for kv in st.values}
-            t = tracking[r].get(s) or tracking[r][max(tracking[r])]
+            t = tracking[r][s]
             assert float(values["e_x [m]"]) == pytest.approx(t.e_x, abs=1e-4)
             assert st.level == 0
 

@@ -28,13 +28,12 @@ for measuring what the view costs, ``run_scenario.sh --viz``).
 
 Nothing waits for it: its inputs are keep-last 10 like every node's, so a
 visualizer that falls more than 10 steps behind (a stalled process on a loaded
-machine) skips those steps' frames and markers; it never sends a step twice or
-a step's frame from another step's message.
+machine) skips those steps' frames and markers; it never sends a step twice, and
+in lockstep never a step's frame or markers from another step's messages.
 
 Geometry in ``core/viz.py``; messages in ``ros/markers.py``. Markers are
 stamped with the step's time, so the view of a recorded bag is the run's.
-Exits 0 ``linger_s`` (wall) after the shape reports PHASE_DONE, with one last
-marker array.
+Exits 0 ``linger_s`` (wall) after ``/formation/phase`` reports PHASE_DONE.
 """
 from __future__ import annotations
 
@@ -154,15 +153,16 @@ class FormationVisualizer(GraphNode):
         steps = {self.clock.step_of(t.header.stamp) for t in self.tracking.values()}
         k = min(steps)
         if len(steps) == 1 and k >= self.next_marker:     # every robot's state of step k is in
-            self.publish_markers(k)
+            # lockstep: only from the shape and leader state of that very step (a visualizer that fell
+            # behind and lost them skips this marker period); realtime: the newest ones
+            if self.mode != "lockstep" or (k in self.shapes and k in self.leaders):
+                self.publish_markers(k)
             self.next_marker = (k // self.marker_steps + 1) * self.marker_steps
 
     def on_timer(self) -> None:
         if self.static_sent and self.static_pub.get_subscription_count() > self.static_readers:
             self.send_static(self.clock.stamp(max(self.last_tf.values(), default=0)))
         if self.done_at is not None and time.monotonic() - self.done_at > self.linger:
-            if self.tracking:
-                self.publish_markers(max(self.clock.step_of(t.header.stamp) for t in self.tracking.values()))
             self.request_exit(0)
 
     def _zero_set(self, shape: FormationShape):
