@@ -143,7 +143,8 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
 
 def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     """--compose all, nothing recorded, the bridge started once the run is under way: /tf_static (sent at step 0,
-    when no reader outside the process was matched, so not written to DDS) still reaches it."""
+    when no reader outside the process was matched, so not written to DDS) still reaches it. Realtime mode, so
+    the run outlasts a bridge that starts slowly on a loaded machine."""
     import websocket
 
     port = _free_port()
@@ -151,10 +152,10 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     out = tmp_path / "run"
     config = _short(tmp_path)
     cfg = yaml.safe_load(config.read_text())
-    cfg["tvf"]["duration_s"] = 60.0          # alive while a slow bridge starts; stopped once the frames are in
+    cfg["tvf"]["duration_s"] = 180.0         # realtime: alive while a slow bridge starts; stopped once the frames are in
     config.write_text(yaml.safe_dump(cfg))
     proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(config), "--out", str(out),
-                             "--no-record", "--compose", "all"],
+                             "--no-record", "--compose", "all", "--mode", "realtime"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     lines: list[str] = []
     threading.Thread(target=lambda: [lines.append(line) for line in proc.stdout], daemon=True).start()
@@ -169,6 +170,7 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
                                    "-p", f"port:={port}", "-p", "use_sim_time:=true"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         ws = _connect(port, time.monotonic() + 120)
+        assert proc.poll() is None, "the run ended before the bridge was up: " + "".join(lines[-3:])
         sub = None
         while static is None and time.monotonic() < deadline:
             try:
