@@ -64,7 +64,8 @@ def test_sec71_graph_matches_the_batch_simulator(tmp_path, case):
     assert counts["/tf_static"]["published"] == counts["/tf_static"]["recorded"] >= 1    # again per later reader
     low_rate = {"/formation/phase", "/tf_static", "/formation/markers", "/diagnostics"}
     assert all(c["published"] == c["recorded"] > 1000 for t, c in counts.items() if t not in low_rate), counts
-    assert counts["/formation/markers"]["published"] == counts["/formation/markers"]["recorded"] > 150   # 5 Hz
+    # 5 Hz of simulated time, fewer if the visualizer fell behind (nobody waits for it): at least 1 Hz
+    assert counts["/formation/markers"]["published"] == counts["/formation/markers"]["recorded"] > 30
     assert "recorded" in proc.stdout and "MISMATCH" not in proc.stdout
     # The report computed from the bag alone gives the batch simulator's figures.
     rep_dir = tmp_path / "report"
