@@ -57,7 +57,11 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
 
     port = _free_port()
     out = tmp_path / "run"
-    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(_short(tmp_path)), "--out", str(out), "--quiet",
+    config = _short(tmp_path)
+    cfg = yaml.safe_load(config.read_text())
+    cfg["tvf"]["duration_s"] = 20.0          # outlasts a bridge that starts slowly on a loaded machine
+    config.write_text(yaml.safe_dump(cfg))
+    proc = subprocess.Popen([str(SCRIPTS / "run_scenario.sh"), str(config), "--out", str(out), "--quiet",
                              "--foxglove", "--foxglove-port", str(port)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=graph_env())
     lines: list[str] = []
@@ -74,6 +78,8 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
                 opcode, frame = ws.recv_data()
             except websocket.WebSocketTimeoutException:
                 continue
+            except websocket.WebSocketConnectionClosedException:
+                break                                                     # the run ended: the bridge stopped
             if opcode == websocket.ABNF.OPCODE_TEXT:
                 op = json.loads(frame)
                 if op["op"] == "advertise":

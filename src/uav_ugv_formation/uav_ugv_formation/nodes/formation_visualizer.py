@@ -152,7 +152,8 @@ class FormationVisualizer(GraphNode):
             return
         steps = {self.clock.step_of(t.header.stamp) for t in self.tracking.values()}
         k = min(steps)
-        if len(steps) == 1 and k >= self.next_marker:     # every robot's state of step k is in
+        on_grid = k % self.marker_steps == 0 if self.mode == "lockstep" else k >= self.next_marker
+        if len(steps) == 1 and on_grid and k >= self.next_marker:     # every robot's state of step k is in
             # lockstep: only from the shape and leader state of that very step (a visualizer that fell
             # behind and lost them skips this marker period); realtime: the newest ones
             if self.mode != "lockstep" or (k in self.shapes and k in self.leaders):
