@@ -17,6 +17,9 @@ Node ``recorder`` parameters:
 * ``topics`` (string[]): ``/name`` or ``/name:pkg/msg/Type``; default: the graph
   topics of ``robots`` (``ros.topics.graph_topics``).
 * ``robots`` (string[]): robot names for the default topic list (ugv1..ugv3).
+* ``viz`` (bool, true): the default topic list includes the 3-D view's topics
+  (``ros.topics.VIZ_TOPICS``: ``/tf``, ``/tf_static``, ``/formation/markers``,
+  ``/diagnostics``); false for a graph without ``formation_visualizer``.
 * ``record_all`` (bool): also record every discovered topic (not ``/rosout``,
   ``/parameter_events``).
 * ``flush_period_s`` (double, 0.1 s), ``flush_messages`` (int, 2000): a chunk is
@@ -157,7 +160,7 @@ def _make_node(args: Any) -> Any:
             self.record_all = bool(args.all or p("record_all", False).value)
             custom = dict(kv.split("=", 1) for kv in p("custom_data", [""]).value if "=" in kv)
             wanted = parse_topic_specs(specs)
-            self.wanted = wanted if wanted else dict(graph.graph_topics(robots))
+            self.wanted = wanted if wanted else dict(graph.graph_topics(robots, viz=bool(p("viz", True).value)))
             flush_s, flush_n = float(p("flush_period_s", 0.1).value), int(p("flush_messages", 2000).value)
             fsync_s, self.summary_period_s = float(p("fsync_period_s", 1.0).value), float(p("summary_period_s", 1.0).value)
             if not (flush_s > 0 and flush_n > 0 and fsync_s >= 0):

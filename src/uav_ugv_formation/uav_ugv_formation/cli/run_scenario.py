@@ -5,15 +5,33 @@
                             [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
                             [--robots sim|rest-emulator|rest] [--hosts H1[:P1],H2,...] [--base-port P]
                             [--sid-file FILE]
+                            [--viz all|tf|none] [--foxglove [--foxglove-host H] [--foxglove-port P]]
 
 Starts the recorder (every topic of the graph into DIR/bag, rosbag2/MCAP), then
-``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster`` and, per robot, a
-``formation_controller`` (and a ``torque_controller`` in Case 2) in the robot's
-namespace, each through its ``scripts/run_<node>.sh`` (``--compose robot``: one
-process per robot for its two nodes; ``--compose all``: every node in one
-process; ``auto``, the default: none up to 8 robots, all above). Each process
-runs in its own process group (:mod:`supervisor.procs`: with ``ros2`` on PATH
-the started pid is ``ros2 run``'s wrapper; signals go to the group).
+``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster``,
+``formation_visualizer`` and, per robot, a ``formation_controller`` (and a
+``torque_controller`` in Case 2) in the robot's namespace, each through its
+``scripts/run_<node>.sh`` (``--compose robot``: one process per robot for its
+two nodes; ``--compose all``: every node in one process; ``auto``, the default:
+none up to 8 robots, all above). Each process runs in its own process group
+(:mod:`supervisor.procs`: with ``ros2`` on PATH the started pid is ``ros2
+run``'s wrapper; signals go to the group).
+
+The 3-D view: ``--viz`` (default ``all``) is what ``formation_visualizer``
+sends: ``all`` (``/tf``, ``/tf_static``, ``/formation/markers``,
+``/diagnostics``), ``tf`` (frames only; the markers' and diagnostics' publishers
+exist, silent), ``none`` (the visualizer is not started; the plant and the
+recorder then expect the graph without :data:`ros.topics.VIZ_TOPICS`). The
+visualizer is a node of the graph: watched like the others (its exit before
+the end is a node failure; with ``--viz all`` a silent ``/diagnostics`` is
+too). ``--foxglove`` also starts ``foxglove_bridge`` (the live view, a
+WebSocket server on ``ws://H:P``, ``--foxglove-host`` 127.0.0.1,
+``--foxglove-port`` 8765; 0: any free port, logged): nothing waits for it, it is
+stopped first at the end, and if it exits during the run (a port taken: its
+own status 2) the run goes on and ends with status 4, one line naming it and
+its last log line. With ``--robots`` the visualizer is not started (``--viz none``; the
+bridges broadcast their robots' frames on ``/tf`` and their own ``/diagnostics``),
+``--foxglove`` serves the recorded topics and those.
 
 ``--robots rest-emulator|rest`` (Sec. 7.2 closed through Robotino bridges, Case 1,
 realtime, wall clock): no plant; the robots are emulated (``robotino_emulator``,
@@ -68,7 +86,8 @@ Files in DIR (default ``bags/<scenario>_case<C>_<time>/``): ``bag/``,
 ``emulator_stats.json``, ``loop.json`` and the batch summaries
 (:mod:`cli.robotino_loop`), ``run.json`` (the verdict:
 ``status``, ``status_name``, ``reasons`` [one line each], ``faults`` [``node``,
-``why``, ``status``, ``detected_unix_s``, ``run_time_s``], ``estop``
+``why``, ``status``, ``detected_unix_s``, ``run_time_s``, ``stopped_run`` (false: the live
+view's exit, the run went on)], ``estop``
 [``sent_unix_s``, ``subscribers``, ``zero_velocity_seen``], ``killed`` [processes that
 needed SIGKILL], ``interrupted``, ``run_time_s`` (simulated), ``wall_s``,
 ``supervisor_cpu_s``, ``processes_cpu_s`` (the started processes, once reaped),
@@ -163,6 +182,10 @@ class Options:
     hosts: str = ""
     base_port: int = 0
     sid_file: str = ""
+    viz: str = "all"               # all | tf | none (formation_visualizer's output; none: not started)
+    foxglove: bool = False
+    foxglove_host: str = "127.0.0.1"
+    foxglove_port: int = 8765
     endpoints: list[tuple[str, int]] = field(default_factory=list)    # with --robots: (host, port) per robot
 
 
@@ -180,6 +203,10 @@ def parse_args(argv: Sequence[str]) -> Options:
     ap.add_argument("--hosts", default="")
     ap.add_argument("--base-port", type=_port, default=0)
     ap.add_argument("--sid-file", default="")
+    ap.add_argument("--viz", choices=("all", "tf", "none"))     # default: all; none with --robots
+    ap.add_argument("--foxglove", action="store_true")
+    ap.add_argument("--foxglove-host", default=None)
+    ap.add_argument("--foxglove-port", type=_any_port, default=None)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -188,11 +215,21 @@ def parse_args(argv: Sequence[str]) -> Options:
     if not config.is_file():
         raise UsageError(f"CONFIG: no such scenario file {a.config!r}")
     _check_robot_options(a)
+    if a.robots != "sim" and a.viz not in (None, "none"):
+        raise UsageError(f"--viz {a.viz}: the 3-D view runs with the simulated plant only (--robots sim); "
+                         f"the Robotino bridges publish their own /tf and /diagnostics")
+    viz = a.viz or ("all" if a.robots == "sim" else "none")
+    for opt, value in (("--foxglove-host", a.foxglove_host), ("--foxglove-port", a.foxglove_port)):
+        if value is not None and not a.foxglove:
+            raise UsageError(f"{opt}: only with --foxglove")
+    if a.foxglove_host is not None and not a.foxglove_host.strip():
+        raise UsageError("--foxglove-host: empty host")
     mode = a.mode or ("lockstep" if a.robots == "sim" else "realtime")
     return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
                    a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
                    a.kill_after_s, a.robots, a.hosts, a.base_port,
-                   str(Path(a.sid_file).resolve()) if a.sid_file else "")
+                   str(Path(a.sid_file).resolve()) if a.sid_file else "", viz, a.foxglove,
+                   a.foxglove_host or "127.0.0.1", 8765 if a.foxglove_port is None else a.foxglove_port)
 
 
 def _port(text: str) -> int:
@@ -202,6 +239,16 @@ def _port(text: str) -> int:
         raise argparse.ArgumentTypeError(f"--base-port takes a port number, got {text!r}") from None
     if not 1024 <= v <= 65535 - 64:
         raise argparse.ArgumentTypeError(f"--base-port must be in 1024..65471, got {text!r}")
+    return v
+
+
+def _any_port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--foxglove-port takes a port number 0-65535, got {text!r}") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"--foxglove-port takes a port number 0-65535, got {text!r}")
     return v
 
 
@@ -236,6 +283,10 @@ class Outcome:
     interrupted: bool = False
     done: bool = False
 
+    def stopping_faults(self) -> list[dict]:
+        """The faults that stopped the run (not the live view's exit)."""
+        return [f for f in self.faults if f.get("stopped_run", True)]
+
     def add(self, status: ExitStatus, reason: str) -> None:
         self.statuses.append(status)
         self.reasons.append(reason)
@@ -252,6 +303,7 @@ class Supervisor:
         self.opts, self.sc, self.out, self.plan = opts, sc, out, plan
         self.graph_procs = [p for p in plan.procs if p.role == "graph"]     # they exit by themselves at the end
         self.services = [p for p in plan.procs if p.role in ("bridge", "robots")]    # they run until stopped
+        self.views = [p for p in plan.procs if p.role == "view"]     # the live view: nothing waits for it
         self.recorder = next((p for p in plan.procs if p.role == "recorder"), None)
         self.outcome = Outcome()
         self.signal: Optional[int] = None
@@ -262,6 +314,7 @@ class Supervisor:
         self.progress = Progress(enabled=not opts.quiet)
         self.done_wall: Optional[float] = None
         self.early_exits: dict[str, float] = {}
+        self.views_down: set[str] = set()
 
     def say(self, text: str, err: bool = False) -> None:
         self.progress.end_line()
@@ -278,14 +331,28 @@ class Supervisor:
         if not self.opts.quiet:
             where = ("; robots: " + ", ".join(f"{r} -> {h}:{port}" for r, (h, port) in
                                               zip(self.sc.robot_names, self.opts.endpoints))) if self.plan.bridges else ""
-            self.say(f"[run] {len(self.graph_procs) + len(self.services)} processes{where}; logs in {self.out / 'logs'}")
+            view = f"; live view on {self.plan.view}" if self.plan.view else ""
+            self.say(f"[run] {len(self.graph_procs) + len(self.services) + len(self.views)} processes{where}{view}; "
+                     f"logs in {self.out / 'logs'}")
 
     # ------------------------------------------------------------------ watch
-    def fault(self, f: Fault) -> None:
+    def fault(self, f: Fault, stops_run: bool = True) -> None:
         self.outcome.add(f.status, f.line())
         self.outcome.faults.append({"node": f.node, "why": f.why, "status": int(f.status),
-                                    "detected_unix_s": time.time(), "run_time_s": run_time(self.watch)})
-        self.say(f"[run] FAULT at t = {run_time(self.watch):.2f} s: {f.line()}", err=True)
+                                    "detected_unix_s": time.time(), "run_time_s": run_time(self.watch),
+                                    "stopped_run": stops_run})
+        self.say(f"[run] FAULT at t = {run_time(self.watch):.2f} s: {f.line()}"
+                 + ("" if stops_run else " (the run goes on)"), err=True)
+
+    def _check_views(self) -> None:
+        """The live view exited during the run: a node failure (4) that does not stop the run."""
+        for p in self.views:
+            if p.label in self.views_down or p.poll() is None:
+                continue
+            self.views_down.add(p.label)
+            last = _last_line(p.log)
+            self.fault(Fault(self._who(p), f"exited during the run ({describe_exit(p.returncode)})"
+                             + (f": {last}" if last else ""), ExitStatus.NODE_FAILURE), stops_run=False)
 
     def _who(self, p: Proc) -> str:
         if not p.nodes:
@@ -295,7 +362,7 @@ class Supervisor:
     def _check_procs(self, now: float) -> Optional[Fault]:
         for p in self.plan.procs:
             rc = p.poll()
-            if rc is None:
+            if rc is None or p.role == "view":     # the view: _check_views
                 continue
             if p.role == "recorder":
                 return Fault("/recorder", f"the recorder exited during the run ({describe_exit(rc)})",
@@ -347,6 +414,8 @@ class Supervisor:
                 if not self.opts.quiet:
                     self.say(f"[run] end of the run at t = {run_time(self.watch):.2f} s: waiting for the nodes to exit")
             f = self._check_procs(now)
+            if not self.watch.done:
+                self._check_views()
             if f is None and now >= next_watch:
                 next_watch = now + 0.1
                 f = self.watch.check(now)
@@ -418,6 +487,15 @@ class Supervisor:
 
 
 # ----------------------------------------------------------------------------- results
+def _last_line(log: Path) -> str:
+    """The last non-empty line of a log (what a process said last), or ''."""
+    try:
+        lines = [ln.strip() for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return lines[-1] if lines else ""
+
+
 def published_counts(stats_dir: Path) -> dict[str, int]:
     out: dict[str, int] = {}
     for f in sorted(stats_dir.glob("*.json")):
@@ -474,7 +552,7 @@ def finish(sup: Supervisor) -> int:
     if sup.signal is not None and not o.interrupted:      # a Ctrl-C during the stop counts too
         o.interrupted = True
         print(f"[run] interrupted ({signal.Signals(sup.signal).name}) while stopping", file=sys.stderr, flush=True)
-    faulted = bool(o.faults) or o.interrupted
+    faulted = bool(o.stopping_faults()) or o.interrupted
     if plan.bag is not None:
         report_counts(out, plan.bag, o, faulted)
     if plan.summary.is_file() and (o.done or o.interrupted):
@@ -484,7 +562,7 @@ def finish(sup: Supervisor) -> int:
         for line in lines:
             o.add(status, line) if status != ExitStatus.SUCCESS else print(f"[run] warning: {line}", flush=True)
         print(f"[run] summary: {plan.summary}", flush=True)
-    elif o.done and not o.faults:
+    elif o.done and not o.stopping_faults():
         o.add(ExitStatus.NODE_FAILURE, f"/efd_shape_broadcaster: no run summary written ({plan.summary})")
     if plan.bridges and plan.summary.is_file() and o.done:
         from .robotino_loop import compare
@@ -561,7 +639,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         sup.start()
         sup.loop()
-        if sup.outcome.faults or sup.outcome.interrupted:
+        if sup.outcome.stopping_faults() or sup.outcome.interrupted:
             sup.estop()
         sup.stop()
     except BaseException:

@@ -19,7 +19,9 @@ logs its step count and wall time and exits 0. Parameters: ``scenario``,
 ``case``, ``mode``, ``step_timeout_s`` (5.0), ``resend_s`` (0.5),
 ``progress_every_s`` (2.0 simulated seconds between progress lines),
 ``wait_for_graph_s`` (30.0): before the first step, wait (at most this long)
-until every topic of the graph has its publisher, and, with
+until every topic of the graph has its publisher (``viz`` (true): the graph
+includes the 3-D view's topics, ``ros.topics.VIZ_TOPICS``; false when no
+``formation_visualizer`` runs, ``run_scenario.sh --viz none``), and, with
 ``wait_for_recorder`` (false), until the recorder reports on
 ``/recorder/matched`` that its subscription of every topic is matched, so a
 recording starts with the very first message; then ``match_settle_s`` (0.5)
@@ -70,6 +72,7 @@ class UgvPlant(GraphNode):
         self.declare_parameter("wait_for_graph_s", 30.0)
         self.declare_parameter("wait_for_recorder", False)
         self.declare_parameter("match_settle_s", 0.5)
+        self.declare_parameter("viz", True)
         self.step_timeout = float(self.get_parameter("step_timeout_s").value)
         self.resend = float(self.get_parameter("resend_s").value)
         self.progress_every = float(self.get_parameter("progress_every_s").value)
@@ -109,7 +112,7 @@ class UgvPlant(GraphNode):
         self.settle = float(self.get_parameter("match_settle_s").value)
         self.complete_since: float | None = None     # when the graph was first seen complete
         self.wait_recorder = bool(self.get_parameter("wait_for_recorder").value)
-        expected = topics.graph_topics(self.names)
+        expected = topics.graph_topics(self.names, viz=bool(self.get_parameter("viz").value))
         if sc.case == 1:
             expected = {t: v for t, v in expected.items() if not t.endswith("/" + topics.WHEEL_TORQUES)}
         self.expected_topics = sorted(expected)

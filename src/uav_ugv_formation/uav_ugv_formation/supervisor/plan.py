@@ -2,9 +2,15 @@
 
 :func:`make_plan` has two variants. The simulated graph (``--robots sim``):
 the recorder, ``ugv_plant``, ``quadrotor_leader``, ``efd_shape_broadcaster``,
+``formation_visualizer`` (unless ``--viz none``; ``viz_output`` = ``--viz``),
 each robot's controller (and torque loop in Case 2), one process per node, per
 robot or for all (``--compose``); watched: ``/clock`` (the run's clock), the
-leader's state, the shape, each ``cmd_vel`` and ``wheel_torques``. The graph
+leader's state, the shape, each ``cmd_vel`` and ``wheel_torques``, and with
+``--viz all`` the visualizer's ``/diagnostics`` (not a step input: nothing
+waits for it, but 6 s of silence while the steps go on is a fault). With
+``--viz none`` the plant and the recorder get ``viz:=false``: their topic list
+(:func:`ros.topics.graph_topics`) is the graph without the view's topics, so
+the plant does not wait for publishers that never come. The graph
 on Robotino bridges (``--robots rest-emulator|rest``, Sec. 7.2, Case 1,
 realtime, wall clock, no plant): the recorder (:func:`ros.topics.bridge_run_topics`),
 the emulated robots (``robotino_emulator``, one process, one port per robot)
@@ -18,6 +24,15 @@ clock: wall-clock stamps, its first message is t = 0), each robot's ``odom``
 that may publish each topic of the run (the duplicate check), e.g. the bridge
 for ``/<r>/odom``; ``/<r>/estop`` has none (the supervisor's, and anyone's who
 stops a robot by hand).
+
+``--foxglove`` adds ``foxglove_bridge`` (role ``view``, :data:`procs.ROLES`):
+started last, never waited for (it only subscribes, best effort), stopped
+first; its exit during the run is a node failure that does not stop the run
+(:mod:`cli.run_scenario`). In a run through Robotino bridges it gets the
+recorded topic list and the bridges' own ``/tf`` and ``/diagnostics``. The
+visualizer runs with the simulated plant only (the Robotino bridges broadcast
+their robots' ``odom -> base_link`` on ``/tf`` and their own ``/diagnostics``,
+each robot on its own wall clock).
 """
 from __future__ import annotations
 
@@ -46,6 +61,7 @@ class Plan:
     bag: Optional[Path]
     robots: str = "sim"            # sim | rest-emulator | rest (Robotino bridges, no plant)
     emulator_stats: Optional[Path] = None
+    view: Optional[str] = None     # the live view's address (ws://H:P) with --foxglove
 
     @property
     def bridges(self) -> bool:
@@ -96,7 +112,7 @@ def _graph(opts: Options, sc: Any, scripts: Path, out: Path, singles: list[str],
     if compose == "all":
         nodes = tuple(f"/{n}" for n in singles) + tuple(f"/{r}/{k}" for r in robots for k in per_robot)
         every = [x for n in singles for x in extra.get(n, [])]
-        specs = ["all"] if "ugv_plant" in singles else [*singles, "robots"]
+        specs = [*singles, "robots"]         # composed's 'all' with the singles of this run (--viz none: no visualizer)
         return [Proc("graph (all nodes, one process)", _run_exe(scripts, "composed", *common, *every, *specs),
                      logs / ("ugv_plant.log" if "ugv_plant" in singles else "graph.log"), nodes)]
     procs = [Proc(n, [str(scripts / f"run_{n}.sh"), *common, *extra.get(n, [])], logs / f"{n}.log", (f"/{n}",))
@@ -113,6 +129,18 @@ def _graph(opts: Options, sc: Any, scripts: Path, out: Path, singles: list[str],
     return procs
 
 
+def _foxglove(opts: Options, sc: Any, scripts: Path, logs: Path, recorded: Optional[dict[str, str]],
+              sim_time: bool) -> Proc:
+    """The live view (``--foxglove``): ``foxglove_bridge`` on ``--foxglove-host``:``--foxglove-port``."""
+    args = ["--scenario", str(opts.config), "--case", str(sc.case), "-p", f"host:={opts.foxglove_host}",
+            "-p", f"port:={opts.foxglove_port}", "-p", f"use_sim_time:={'true' if sim_time else 'false'}"]
+    if recorded is not None:
+        args += ["-p", f"topics:={_str_list(list(recorded))}"]
+    return Proc(f"foxglove_bridge (ws://{opts.foxglove_host}:{opts.foxglove_port})",
+                [str(scripts / "run_foxglove_bridge.sh"), *args], logs / "foxglove_bridge.log",
+                ("/foxglove_bridge",), role="view")
+
+
 def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
     """The processes of the run: the simulated graph, or (``--robots``) the graph on Robotino bridges."""
     if opts.robots != "sim":
@@ -123,28 +151,41 @@ def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
     robots = list(sc.robot_names)
     summary = out / "summary.json"
     bag = out / "bag" if opts.record else None
-    plant = ["-p", f"step_timeout_s:={2 * opts.stall_s + 5:.3f}"]     # the supervisor's verdict comes first
+    viz = opts.viz != "none"
+    no_viz = [] if viz else ["-p", "viz:=false"]        # the plant's and the recorder's topic list
+    plant = ["-p", f"step_timeout_s:={2 * opts.stall_s + 5:.3f}", *no_viz]    # the supervisor's verdict comes first
     if bag is not None:
         plant += ["-p", "wait_for_recorder:=true"]
-    procs = [_recorder(opts, sc, scripts, bag, out / "logs", "-p", "use_sim_time:=true")] if bag is not None else []
-    procs += _graph(opts, sc, scripts, out, ["ugv_plant", "quadrotor_leader", "efd_shape_broadcaster"],
-                    {"ugv_plant": plant, "efd_shape_broadcaster": ["-p", f"summary_path:={summary}"]}, [])
+    procs = ([_recorder(opts, sc, scripts, bag, out / "logs", "-p", "use_sim_time:=true", *no_viz)]
+             if bag is not None else [])
+    singles = ["ugv_plant", "quadrotor_leader", "efd_shape_broadcaster"] + (["formation_visualizer"] if viz else [])
+    procs += _graph(opts, sc, scripts, out, singles,
+                    {"ugv_plant": plant, "efd_shape_broadcaster": ["-p", f"summary_path:={summary}"],
+                     "formation_visualizer": ["-p", f"viz_output:={opts.viz}"]}, [])
+    view = None
+    if opts.foxglove:
+        procs.append(_foxglove(opts, sc, scripts, out / "logs", None, True))
+        view = f"ws://{opts.foxglove_host}:{opts.foxglove_port}"
     # The plant's /clock stands for its odometry too (published just before it, every step).
     watched = ([Watched(topics.CLOCK, "/ugv_plant")]
                + [Watched(topics.LEADER_STATE, "/quadrotor_leader"),
                   Watched(topics.FORMATION_SHAPE, "/efd_shape_broadcaster")]
                + [Watched(topics.robot_topic(r, topics.CMD_VEL), f"/{r}/formation_controller") for r in robots]
                + ([Watched(topics.robot_topic(r, topics.WHEEL_TORQUES), f"/{r}/torque_controller") for r in robots]
-                  if sc.case == 2 else []))
+                  if sc.case == 2 else [])
+               + ([Watched(topics.DIAGNOSTICS, "/formation_visualizer", step_input=False)] if opts.viz == "all"
+                  else []))
     writers = {topics.CLOCK: "/ugv_plant", topics.LEADER_STATE: "/quadrotor_leader",
                topics.FORMATION_SHAPE: "/efd_shape_broadcaster", topics.FORMATION_PHASE: "/efd_shape_broadcaster"}
+    if viz:     # the visualizer is the one writer of the view's topics (no Robotino bridge here)
+        writers.update({t: "/formation_visualizer" for t in topics.VIZ_TOPICS})
     for r in robots:
         writers.update({topics.robot_topic(r, topics.ODOM): "/ugv_plant",
                         topics.robot_topic(r, topics.CMD_VEL): f"/{r}/formation_controller",
                         topics.robot_topic(r, topics.TRACKING): f"/{r}/formation_controller",
                         topics.robot_topic(r, topics.WHEEL_TORQUES): f"/{r}/torque_controller"})
-    assert set(writers) == set(topics.graph_topics(robots)) | {topics.FORMATION_PHASE}
-    return Plan(procs, watched, writers, summary, bag)
+    assert set(writers) == set(topics.graph_topics(robots, viz=viz)) | {topics.FORMATION_PHASE}
+    return Plan(procs, watched, writers, summary, bag, view=view)
 
 
 def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
@@ -181,6 +222,11 @@ def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
     procs += _graph(opts, sc, scripts, out, ["quadrotor_leader", "efd_shape_broadcaster"],
                     {"quadrotor_leader": gate, "efd_shape_broadcaster": ["-p", f"summary_path:={summary}"]},
                     ["-p", "use_sim_time:=false"])
+    view = None
+    if opts.foxglove:       # what the bag holds, and the bridges' own /tf and /diagnostics
+        procs.append(_foxglove(opts, sc, scripts, logs, {**recorded, topics.TF: topics.TYPES[topics.TF],
+                                                          topics.DIAGNOSTICS: topics.TYPES[topics.DIAGNOSTICS]}, False))
+        view = f"ws://{opts.foxglove_host}:{opts.foxglove_port}"
     # No /clock: the leader's state is the run's clock (its first message is t = 0).
     watched = ([Watched(topics.LEADER_STATE, "/quadrotor_leader")]
                + [Watched(topics.robot_topic(r, topics.ODOM), f"/{r}/robotino_bridge") for r in robots]
@@ -194,7 +240,7 @@ def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
                         topics.robot_topic(r, topics.TRACKING): f"/{r}/formation_controller"})
     # /<r>/estop: the supervisor's, and anyone's who stops a robot by hand (not a one-writer topic)
     assert set(writers) == {t for t in recorded if not t.endswith("/" + topics.ESTOP)}
-    return Plan(procs, watched, writers, summary, bag, opts.robots, emulator_stats)
+    return Plan(procs, watched, writers, summary, bag, opts.robots, emulator_stats, view)
 
 
 def robot_endpoints(opts: Options, sc: Any) -> list[tuple[str, int]]:

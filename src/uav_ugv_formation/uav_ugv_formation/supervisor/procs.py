@@ -28,7 +28,7 @@ from typing import Optional, Sequence
 
 from ..core.status import ExitStatus
 
-ROLES = ("graph", "bridge", "robots", "recorder")      # in stop order
+ROLES = ("view", "graph", "bridge", "robots", "recorder")      # in stop order
 PROPAGATED = (ExitStatus.BAD_INPUT, ExitStatus.DEPLOYMENT_INCOMPLETE, ExitStatus.RECORDING_INCOMPLETE,
               ExitStatus.DIVERGED)
 
@@ -39,7 +39,8 @@ class Proc:
 
     ``nodes``: the fully qualified names of the ROS nodes it runs (for
     duplicate detection and to name who failed); ``role``, one of :data:`ROLES`
-    in stop order: ``graph`` (the scenario's nodes: they exit by themselves at
+    in stop order: ``view`` (the live view, ``foxglove_bridge``: it only listens,
+    runs until stopped, stopped first), ``graph`` (the scenario's nodes: they exit by themselves at
     the end of the run, stopped first), ``bridge`` (a Robotino bridge: runs
     until stopped, after the graph, so it sends zero to its robot last),
     ``robots`` (the emulated robots, after the bridges), ``recorder`` (last, so
