@@ -1,7 +1,17 @@
 """Recording figures: messages lost to a SIGKILLed recorder, and the bag writer's cost.
 
-    python bench/bag.py [--parts sigkill,writer] [--kill-at 2,4,6,8] [--config config/sim_case2.yaml]
+    python bench/bag.py [--parts sigkill,writer,stall] [--kill-at 2,4,6,8] [--config config/sim_case2.yaml]
+                        [--stall-s 1] [--stall-at 3] [--stall-depths 10,1000]
                         [--domain 193] [--keep DIR] [--out bench/results/bag.json]
+
+``stall`` (not in the default parts): writer history against a stalled recorder. For
+each writer depth D of ``--stall-depths`` (``ros.qos.RECORD_DEPTH_STEPS``, set through
+``UAV_UGV_RECORD_DEPTH_STEPS``): one ``run_scenario.sh CONFIG --compose all`` without
+a stall and one with the run's recorder SIGSTOPped ``--stall-s`` s (then SIGCONT),
+``--stall-at`` s of wall time after the bag holds its first chunk; per run: messages
+lost (published - recorded, ``counts.json``), exit status, wall time, steps per wall
+second, CPU seconds and peak RSS (``run.json``: ``ru_maxrss``) of the composed graph
+process and of the recorder.
 
 ``writer``: the 24 075 messages of ``bags/sim_case2`` written with ``bag/writer.py``'s
 BagWriter (mcap.writer.Writer) three ways: chunks closed by size only (768 KiB),
@@ -128,6 +138,59 @@ def one_run(config: Path, kill_at: float, work: Path, env: dict[str, str]) -> di
     return out
 
 
+def stall_run(config: Path, depth: int, stall_s: float, stall_at: float, work: Path, env: dict[str, str]) -> dict:
+    """One --compose all run at writer depth ``depth``, the recorder SIGSTOPped for ``stall_s`` (0: no stall)."""
+    run = work / "run"
+    env = dict(env, UAV_UGV_RECORD_DEPTH_STEPS=str(depth))
+    t0 = time.monotonic()
+    rs = subprocess.Popen([str(REPO / "scripts" / "run_scenario.sh"), str(config), "--out", str(run), "--quiet",
+                           "--compose", "all"], env=env, stdout=open(work / "run.out", "w"), stderr=subprocess.STDOUT)
+    stopped = None
+    if stall_s > 0:
+        mcap = run / "bag" / "bag_0.mcap"
+        assert _wait(lambda: mcap.exists(), 120), "run's recorder did not start"
+        size0 = mcap.stat().st_size
+        assert _wait(lambda: mcap.stat().st_size > size0 + 4096 or rs.poll() is not None, 300)
+        time.sleep(stall_at)
+        pid = _pid_with_arg(f"output:={run / 'bag'}")
+        assert pid is not None and rs.poll() is None, "the run ended before the stall"
+        os.kill(pid, signal.SIGSTOP)
+        t = time.monotonic()
+        time.sleep(stall_s)
+        os.kill(pid, signal.SIGCONT)
+        stopped = time.monotonic() - t
+    rc = rs.wait(timeout=900)
+    wall = time.monotonic() - t0
+    counts = json.loads((run / "counts.json").read_text())
+    verdict = json.loads((run / "run.json").read_text())
+    procs = verdict["processes"]
+    graph = next(v for k, v in procs.items() if v["role"] == "graph")
+    rec = next(v for k, v in procs.items() if v["role"] == "recorder")
+    lost = {t: c["published"] - c["recorded"] for t, c in counts.items() if c["published"] != c["recorded"]}
+    steps = counts.get("/clock", {}).get("published", 0)
+    return {"depth_steps": depth, "stall_s": stopped or 0.0, "exit": rc, "lost_total": sum(lost.values()),
+            "lost": lost, "published_total": sum(c["published"] for c in counts.values()), "steps": steps,
+            "wall_s": wall, "steps_per_wall_s": steps / graph["wall_s"] if graph["wall_s"] else None,
+            "graph_cpu_s": graph["cpu_s"], "graph_max_rss_kib": graph["max_rss_kib"],
+            "recorder_cpu_s": rec["cpu_s"], "recorder_max_rss_kib": rec["max_rss_kib"]}
+
+
+def stall_part(config: Path, depths: list[int], stall_s: float, stall_at: float, base: Path,
+               env: dict[str, str]) -> list[dict]:
+    rows = []
+    for depth in depths:
+        for s in (0.0, stall_s):
+            work = base / f"stall_d{depth}_{s:g}s"
+            work.mkdir(parents=True, exist_ok=False)
+            r = stall_run(config, depth, s, stall_at, work, env)
+            rows.append(r)
+            print(f"writer depth {depth:5d} steps, recorder stopped {r['stall_s']:.2f} s: exit {r['exit']}, "
+                  f"lost {r['lost_total']:6d} of {r['published_total']}; {r['steps_per_wall_s']:.0f} steps/s; "
+                  f"graph CPU {r['graph_cpu_s']:.1f} s, RSS {r['graph_max_rss_kib'] / 1024:.1f} MiB; recorder CPU "
+                  f"{r['recorder_cpu_s']:.1f} s, RSS {r['recorder_max_rss_kib'] / 1024:.1f} MiB", flush=True)
+    return rows
+
+
 def writer_part() -> dict:
     from uav_ugv_formation.bag.writer import BagWriter
 
@@ -163,6 +226,9 @@ def main() -> int:
     ap.add_argument("--parts", default="sigkill,writer")
     ap.add_argument("--kill-at", default="2,4,6,8", help="seconds of wall time into the recording, comma-separated")
     ap.add_argument("--config", default=str(REPO / "config" / "sim_case2.yaml"))
+    ap.add_argument("--stall-s", type=float, default=1.0, help="stall: seconds the recorder is SIGSTOPped")
+    ap.add_argument("--stall-at", type=float, default=3.0, help="stall: wall seconds into the recording")
+    ap.add_argument("--stall-depths", default="10,1000", help="stall: writer depths (steps), comma-separated")
     ap.add_argument("--domain", type=int, default=193)
     ap.add_argument("--keep", help="keep bags and logs under this directory")
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "bag.json"))
@@ -171,12 +237,17 @@ def main() -> int:
     result: dict = {"config": a.config}
     if "writer" in parts:
         result["writer"] = writer_part()
-    if "sigkill" not in parts:
-        Path(a.out).write_text(json.dumps(result, indent=2) + "\n")
-        return 0
     env = dict(os.environ, ROS_DOMAIN_ID=str(a.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     env.pop("ROS_LOCALHOST_ONLY", None)
     base = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="bag_sigkill_"))
+    if "stall" in parts:
+        result["stall"] = stall_part(Path(a.config), [int(d) for d in a.stall_depths.split(",")], a.stall_s,
+                                     a.stall_at, base, env)
+    if "sigkill" not in parts:
+        if not a.keep:
+            shutil.rmtree(base, ignore_errors=True)
+        Path(a.out).write_text(json.dumps(result, indent=2) + "\n")
+        return 0
     rows = []
     for i, t in enumerate(float(x) for x in a.kill_at.split(",")):
         work = base / f"kill{i}_{t:g}s"

@@ -130,7 +130,9 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
 
 
 def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
-    """Port taken: the run itself completes (recorded), run_scenario.sh exits 4 naming the bridge and the port."""
+    """Port taken: the run itself completes (recorded), run_scenario.sh exits 4 naming the bridge and the port.
+
+    Run inside the test's network namespace: the port is taken in the namespace the run uses."""
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
@@ -140,8 +142,13 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
                                "--foxglove", "--foxglove-port", str(port)],
                               capture_output=True, text=True, env=graph_env(), timeout=600)
     assert proc.returncode == 4, proc.stdout + proc.stderr
-    line = [ln for ln in proc.stderr.splitlines() if "foxglove_bridge exited" in ln]
-    assert len(line) == 1 and "status 2" in line[0] and f"ws://127.0.0.1:{port}" in line[0] and "port" in line[0]
+    # one verdict line naming the bridge, its own status and its last words (the port); the run was not stopped
+    line = [ln for ln in proc.stderr.splitlines() if ln.startswith("[run] NODE_FAILURE (exit 4): /foxglove_bridge:")]
+    assert len(line) == 1 and "status 2" in line[0] and f"ws://127.0.0.1:{port}" in line[0] and "port" in line[0], \
+        proc.stderr
+    verdict = json.loads((out / "run.json").read_text())
+    assert [(f["node"], f["status"], f["stopped_run"]) for f in verdict["faults"]] == [("/foxglove_bridge", 4, False)]
+    assert verdict["estop"] is None                      # the run was not stopped for it
     counts = json.loads((out / "counts.json").read_text())
     assert all(c["published"] == c["recorded"] for c in counts.values())     # nothing recorded was lost
     assert (out / "summary.json").exists()

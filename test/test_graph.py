@@ -236,3 +236,48 @@ def test_localhost_discovery_gets_the_wide_initial_peer_profile(range_, preset, 
         ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
         root = ET.parse(got).getroot()
         assert root.find(".//f:maxInitialPeersRange", ns).text == "64"
+
+
+def test_composed_run_records_every_message_through_a_recorder_stall(tmp_path):
+    """--compose all, the recorder SIGSTOPped mid-run (at least 1 s, and until the graph is 4 s of simulated time
+    further: 200 steps, 20 times the old writer depth of 10), then SIGCONT: published == recorded on every topic.
+    The graph never waits for the recorder, so the writers must hold what it has not acknowledged (ros/qos.py:
+    keep-last 1000 steps); at depth 10 this run lost ~220 messages per topic."""
+    import os
+
+    from uav_ugv_formation.bag.reader import open_bag
+
+    env = graph_env()
+    config = _short_scenario(tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    proc, lines = _start_graph(config, out, env, "--compose", "all")
+
+    def sim_t() -> float:
+        ts = [float(m.group(1)) for ln in list(lines) for m in [re.search(r"\[run\] t = +([0-9.]+) s", ln)] if m]
+        return max(ts, default=-1.0)
+
+    try:
+        assert wait_for(lambda: any("recorder ->" in ln for ln in lines), 120), "".join(lines)
+        pid = int(re.search(r"recorder -> .* \(pid (\d+)\)", next(ln for ln in lines if "recorder ->" in ln)).group(1))
+        assert wait_for(lambda: sim_t() >= 4.0 or proc.poll() is not None, 300), "".join(lines)
+        assert proc.poll() is None, "".join(lines)
+        t_stop = sim_t()
+        os.kill(pid, signal.SIGSTOP)
+        stopped_ns = time.time_ns()
+        try:
+            time.sleep(1.0)
+            assert wait_for(lambda: sim_t() >= t_stop + 4.0 or proc.poll() is not None, 300), "".join(lines)
+        finally:
+            resumed_ns = time.time_ns()
+            os.kill(pid, signal.SIGCONT)
+        proc.wait(timeout=600)
+    finally:
+        if proc.poll() is None:
+            stop(proc)
+    assert proc.returncode == 0, "".join(lines)
+    counts = json.loads((out / "counts.json").read_text())
+    assert len(counts) == 20 and all(c["published"] == c["recorded"] for c in counts.values()), counts
+    # the stall was real: the plant published more than 10 steps while the recorder was stopped
+    bag = open_bag(out / "bag")
+    during = sum(1 for m in bag.messages(["/clock"]) if stopped_ns <= m.publish_time <= resumed_ns)
+    assert during > 10, during

@@ -197,3 +197,103 @@ def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
     assert order.read_text().split() == ["graph", "graph", "bridge", "bridge", "robots", "recorder"]
     for p in procs:
         assert p.returncode == 0 and p.cpu_s is not None and p.cpu_s > 0 and p.wall_s > 0, p
+
+
+# ----------------------------------------------------------------------------- the 3-D view and the live view
+CASE2 = REPO / "config" / "sim_case2.yaml"
+
+
+def _sim_plan(tmp_path, *args: str):
+    opts = run_scenario.parse_args([str(CASE2), *args])
+    sc = load_scenario(opts.config)
+    return opts, sc, make_plan(opts, sc, tmp_path)
+
+
+def test_sim_plan_starts_the_visualizer_as_a_watched_node_of_the_graph(tmp_path):
+    opts, sc, plan = _sim_plan(tmp_path)
+    assert opts.viz == "all" and not opts.foxglove and plan.view is None
+    viz = [p for p in plan.procs if p.nodes == ("/formation_visualizer",)]
+    assert len(viz) == 1 and viz[0].role == "graph" and _param(viz[0].argv, "viz_output") == "all"
+    for t in topics.VIZ_TOPICS:
+        assert plan.writers[t] == "/formation_visualizer"
+    assert Watched("/diagnostics", "/formation_visualizer", step_input=False) in plan.watched
+    assert plan.watched[0].topic == topics.CLOCK
+    # every graph node of a recorded run waits for its writers' match with the recorder; the plant and the
+    # recorder keep the graph's full topic list (viz:=false absent)
+    graph = [p for p in plan.procs if p.role == "graph"]
+    assert all(_param(p.argv, "recorder_node") == "/recorder" for p in graph)
+    assert not any(a == "viz:=false" for p in plan.procs for a in p.argv)
+    _, _, plan = _sim_plan(tmp_path, "--no-record", "--viz", "tf")
+    assert not any(a.startswith("recorder_node:=") for p in plan.procs for a in p.argv)
+    assert Watched("/diagnostics", "/formation_visualizer", step_input=False) not in plan.watched   # frames only
+
+
+def test_viz_none_starts_no_visualizer_and_narrows_the_plant_and_recorder_topics(tmp_path):
+    for compose in ("none", "all"):
+        _, sc, plan = _sim_plan(tmp_path, "--viz", "none", "--compose", compose)
+        assert not any("/formation_visualizer" in p.nodes for p in plan.procs)
+        assert not set(topics.VIZ_TOPICS) & set(plan.writers)
+        assert set(plan.writers) == set(topics.graph_topics(list(sc.robot_names), viz=False))
+        recorder = next(p for p in plan.procs if p.role == "recorder")
+        plant = next(p for p in plan.procs if "/ugv_plant" in p.nodes)
+        assert _param(recorder.argv, "viz") == "false" and _param(plant.argv, "viz") == "false"
+    assert plan.procs[1].argv[-4:] == ["ugv_plant", "quadrotor_leader", "efd_shape_broadcaster", "robots"]
+    _, _, plan = _sim_plan(tmp_path, "--compose", "all")
+    assert plan.procs[1].argv[-5:] == ["ugv_plant", "quadrotor_leader", "efd_shape_broadcaster",
+                                       "formation_visualizer", "robots"]
+    assert "/formation_visualizer" in plan.procs[1].nodes
+
+
+def test_foxglove_adds_a_view_started_last_with_its_address(tmp_path):
+    opts, sc, plan = _sim_plan(tmp_path, "--foxglove", "--foxglove-host", "0.0.0.0", "--foxglove-port", "0")
+    view = plan.procs[-1]
+    assert view.role == "view" and view.nodes == ("/foxglove_bridge",) and plan.view == "ws://0.0.0.0:0"
+    assert _param(view.argv, "host") == "0.0.0.0" and _param(view.argv, "port") == "0"
+    assert _param(view.argv, "use_sim_time") == "true"
+    assert "/foxglove_bridge" not in plan.writers.values()       # it only listens
+    _, sc, plan = _plan(tmp_path, "--robots", "rest-emulator", "--foxglove")
+    view = plan.procs[-1]
+    served = _param(view.argv, "topics").strip("[]").replace("'", "").split(",")
+    assert set(served) == set(topics.bridge_run_topics(list(sc.robot_names))) | {"/tf", "/diagnostics"}
+    assert _param(view.argv, "use_sim_time") == "false" and _param(view.argv, "port") == "8765"
+    assert not any("/formation_visualizer" in p.nodes for p in plan.procs)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--viz", "full"], "argument --viz: invalid choice: 'full'"),
+    (["--foxglove", "--foxglove-port", "70000"], "--foxglove-port takes a port number 0-65535, got '70000'"),
+    (["--foxglove", "--foxglove-port", "x"], "--foxglove-port takes a port number 0-65535, got 'x'"),
+    (["--foxglove-port", "9000"], "--foxglove-port: only with --foxglove"),
+    (["--foxglove-host", "0.0.0.0"], "--foxglove-host: only with --foxglove"),
+    (["--robots", "rest-emulator", "--viz", "all"], "--viz all: the 3-D view runs with the simulated plant only"),
+])
+def test_bad_view_options_are_refused_in_one_line(tmp_path, args, words):
+    err = io.StringIO()
+    old, sys.stderr = sys.stderr, err
+    try:
+        rc = run_scenario.main([str(EXP2 if "--robots" in args else CASE2), "--out", str(tmp_path / "out"), *args])
+    finally:
+        sys.stderr = old
+    lines = err.getvalue().splitlines()
+    assert rc == 2 and len(lines) == 1 and words in lines[0] and lines[0].startswith("run_scenario.sh: "), lines
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_view_stops_first(tmp_path):
+    order = tmp_path / "order"
+    child = ("import signal, sys, time\n"
+             "def stop(*_):\n"
+             "    open({order!r}, 'a').write({role!r} + '\\n'); sys.exit(0)\n"
+             "signal.signal(signal.SIGINT, stop)\n"
+             "print('ready', flush=True)\n"
+             "while True: time.sleep(0.05)\n")
+    roles = ["recorder", "graph", "view"]
+    procs = [Proc(f"{role}{i}", [sys.executable, "-c", child.format(order=str(order), role=role)],
+                  tmp_path / f"{i}.log", (), role=role) for i, role in enumerate(roles)]
+    for p in procs:
+        p.start(dict(os.environ))
+    for p in procs:
+        assert wait_for(lambda: "ready" in p.log.read_text(), 60)
+    assert stop_in_order(procs, signal.SIGINT, 30.0, 30.0) == []
+    assert order.read_text().split() == ["view", "graph", "recorder"]
+    assert all(p.max_rss_kib and p.max_rss_kib > 1000 for p in procs)     # ru_maxrss of each, KiB

@@ -91,7 +91,7 @@ view's exit, the run went on)], ``estop``
 [``sent_unix_s``, ``subscribers``, ``zero_velocity_seen``], ``killed`` [processes that
 needed SIGKILL], ``interrupted``, ``run_time_s`` (simulated), ``wall_s``,
 ``supervisor_cpu_s``, ``processes_cpu_s`` (the started processes, once reaped),
-``processes`` [per process label: ``role``, ``status``, ``cpu_s``, ``wall_s``],
+``processes`` [per process label: ``role``, ``status``, ``cpu_s``, ``wall_s``, ``max_rss_kib``],
 with ``--robots`` ``endpoints`` [per robot: host, port]).
 
 Exit status (:mod:`core.status`, the one table of every command):
@@ -542,9 +542,10 @@ def print_summary(s: dict) -> None:
 
 
 def _processes(plan: Plan) -> dict[str, dict]:
-    """Per started process: role, exit status, CPU seconds (with the children it waited for), wall seconds."""
-    return {p.label: {"role": p.role, "status": p.returncode, "cpu_s": p.cpu_s, "wall_s": p.wall_s}
-            for p in plan.procs}
+    """Per started process: role, exit status, CPU seconds (with the children it waited for), wall seconds,
+    peak resident memory [KiB]."""
+    return {p.label: {"role": p.role, "status": p.returncode, "cpu_s": p.cpu_s, "wall_s": p.wall_s,
+                      "max_rss_kib": p.max_rss_kib} for p in plan.procs}
 
 
 def finish(sup: Supervisor) -> int:

@@ -50,7 +50,7 @@ from ..core.sim import run_summary
 from ..ros import topics
 from ..ros.convert import StepClock, ipf_term_msgs, shape_msg, time_msg
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, RECORDED_QOS
 from ..ros.sync import StepInbox
 
 LEADER = "leader"
@@ -80,7 +80,7 @@ class ShapeBroadcaster(GraphNode):
         self.errors: dict[str, dict[int, tuple[float, float]]] = {n: {} for n in self.names}
         self.done_at: Optional[float] = None
         self.summary_written = False
-        self.pub = self.create_publisher(FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS)
+        self.pub = self.create_publisher(FormationShape, topics.FORMATION_SHAPE, RECORDED_QOS)
         self.phase_pub = self.create_publisher(UInt8, topics.FORMATION_PHASE, PHASE_QOS)
         self.phase_sent: Optional[int] = None
         for n in self.names:

@@ -36,7 +36,7 @@ from ..ros import topics
 from ..ros.convert import (StepClock, cmd_vel, leader_planar, odometry_state, odometry_valid, robot_from_namespace,
                            shape_sample, stamp_ns, tracking_msg)
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, RECORDED_QOS
 from ..ros.sync import StepInbox
 
 ODOM, SHAPE, LEADER = "odom", "shape", "leader"
@@ -69,8 +69,8 @@ class FormationController(GraphNode):
         self.waiting_since: dict[int, float] = {}
         self.last_bad_log = 0.0
         self.was_stale = False
-        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, CONTROL_QOS)
-        self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, CONTROL_QOS)
+        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, RECORDED_QOS)
+        self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, RECORDED_QOS)
         self.create_subscription(Odometry, topics.ODOM, self.on_odom, CONTROL_QOS)
         self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
         self.create_subscription(LeaderStateMsg, topics.LEADER_STATE, self.on_leader, CONTROL_QOS)

@@ -56,11 +56,9 @@ from ..ros import markers as mk
 from ..ros import topics
 from ..ros.convert import StepClock, shape_sample
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, recorded_qos
 
-# tf2's own profiles (tf2_ros TransformBroadcaster / StaticTransformBroadcaster)
-TF_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                    durability=DurabilityPolicy.VOLATILE)
+# tf2's own static profile (tf2_ros StaticTransformBroadcaster); /tf: tf2_ros's reliable volatile, deeper
 TF_STATIC_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -87,10 +85,12 @@ class FormationVisualizer(GraphNode):
         self.cells = int(self.get_parameter("zero_set_cells").value)
         self.linger = float(self.get_parameter("linger_s").value)
         self.path = viz.leader_reference_path(sc.leader, sc.tvf_duration_s)
-        self.tf_pub = self.create_publisher(TFMessage, topics.TF, TF_QOS)
+        # recorded: the writers keep RECORD_DEPTH_STEPS steps for a stalled recorder (ros/qos.py); /tf
+        # carries one message per robot and one for the leader per step, markers one per marker period
+        self.tf_pub = self.create_publisher(TFMessage, topics.TF, recorded_qos(len(self.names) + 1))
         self.static_pub = self.create_publisher(TFMessage, topics.TF_STATIC, TF_STATIC_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, CONTROL_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, CONTROL_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, recorded_qos(1.0 / self.marker_steps))
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, recorded_qos(1.0 / self.marker_steps))
         self.static_sent = False
         self.static_readers = 0
         self.last_tf: dict[str, int] = {}                 # frame -> last step sent

@@ -41,7 +41,7 @@ from ..core.quadrotor import leader_from_config
 from ..ros import recorder_gate, topics
 from ..ros.convert import StepClock, leader_msg, stamp_ns
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CLOCK_QOS, CONTROL_QOS
+from ..ros.qos import CLOCK_QOS, CONTROL_QOS, RECORDED_QOS
 
 
 class QuadrotorLeaderNode(GraphNode):
@@ -58,7 +58,7 @@ class QuadrotorLeaderNode(GraphNode):
         self.clock = StepClock(sc.dt)
         self.leader = leader_from_config(sc.leader, sc.dt)
         self.k = 0                      # step of self.leader.state
-        self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, CONTROL_QOS)
+        self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, RECORDED_QOS)
         self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
         self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, CLOCK_QOS)
         enabled = bool((sc.leader.get("remark_6_2") or {}).get("enabled", False))

@@ -28,7 +28,7 @@ from ..core.torque import RobustTorqueController
 from ..ros import topics
 from ..ros.convert import StepClock, odometry_state, robot_from_namespace, wheel_torques_msg
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, RECORDED_QOS
 from ..ros.sync import StepInbox
 
 CMD, ODOM = "cmd", "odom"
@@ -48,7 +48,7 @@ class TorqueControllerNode(GraphNode):
         self.frame = f"{self.robot}/base_link"
         self.inbox: StepInbox[WheelTorques] = StepInbox()
         self.odom_last: Optional[Odometry] = None
-        self.pub = self.create_publisher(WheelTorques, topics.WHEEL_TORQUES, CONTROL_QOS)
+        self.pub = self.create_publisher(WheelTorques, topics.WHEEL_TORQUES, RECORDED_QOS)
         self.create_subscription(TwistStamped, topics.CMD_VEL, self.on_cmd, CONTROL_QOS)
         self.create_subscription(Odometry, topics.ODOM, self.on_odom, CONTROL_QOS)
         self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)

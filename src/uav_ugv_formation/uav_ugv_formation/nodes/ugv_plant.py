@@ -60,7 +60,7 @@ from ..core.sim import friction_models, make_plant, velocity_loops
 from ..ros import topics
 from ..ros.convert import StepClock, odometry
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CLOCK_QOS, CONTROL_QOS, ESTOP_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, ESTOP_QOS, PHASE_QOS, RECORDED_QOS
 
 
 class UgvPlant(GraphNode):
@@ -82,8 +82,8 @@ class UgvPlant(GraphNode):
         self.plant = make_plant(sc, models)
         self.case1_servo = velocity_loops(sc, models) if sc.case == 1 else None
         self.names = list(sc.robot_names)
-        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self.odom_pubs = [self.create_publisher(Odometry, topics.robot_topic(n, topics.ODOM), CONTROL_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, RECORDED_QOS)   # recorded: ros/qos.py
+        self.odom_pubs = [self.create_publisher(Odometry, topics.robot_topic(n, topics.ODOM), RECORDED_QOS)
                           for n in self.names]
         self.commands = np.zeros((len(self.names), 2))     # last (τ_R, τ_L) or (v_c, w_c)
         self.received: dict[int, set[int]] = {}             # step -> robots whose command arrived

@@ -6,6 +6,18 @@ naming the key and exits 2), spin a :class:`ros.executor.LeanExecutor` (after
 SIGINT/SIGTERM arrives, then destroy cleanly and return the node's exit code.
 ``run_many``: the same for several nodes in one process (composition), with
 :mod:`ros.intra` between them.
+
+Published counts (what the supervisor compares with the bag): every publisher a
+:class:`GraphNode` creates is counted per topic. With parameter ``recorder_node``
+(e.g. ``/recorder``; default ``''``: no wait), the first message of each publisher
+waits (at most ``recorder_match_s``, 3 s, then one warning) until this writer has
+matched that node's subscription of the topic: DDS matching is two-sided and the
+recorder can only report its readers' side (``/recorder/matched``); a writer that
+learns of the recorder's reader later than the plant's 0.5 s settle time sent its
+first messages past the bag (seen: steps 0-4 of the shape and three robots' commands
+lost, a run whose live-view process started at the same time). The wait reads the
+graph (the reader is known to this participant, which pairs it with the writer in the
+same discovery step) and then the writer's matched count; it needs no spinning.
 """
 from __future__ import annotations
 
@@ -41,6 +53,11 @@ class GraphNode(Node):
         self.declare_parameter("case", 0)           # 0: the scenario's own case
         self.declare_parameter("mode", "lockstep")  # lockstep | realtime
         self.declare_parameter("stats_dir", "")     # where to write published-message counts on exit
+        self.declare_parameter("recorder_node", "")   # first message of each topic: wait for its writer-side match
+        self.declare_parameter("recorder_match_s", 3.0)
+        self._recorder = str(self.get_parameter("recorder_node").value)
+        self._recorder_match_s = float(self.get_parameter("recorder_match_s").value)
+        self._recorder_ready: set[str] = set()
         self.exit_code: Optional[int] = None
         path = self.get_parameter("scenario").value
         if not path:
@@ -64,6 +81,8 @@ class GraphNode(Node):
         bus = intra.active()
         if bus is None:
             def counted(msg):
+                if name not in self._recorder_ready:
+                    self._await_recorder(pub, name)
                 publish(msg)
                 self.published[name] += 1
         else:                       # composed process: local subscribers by the bus, DDS for the others
@@ -71,6 +90,8 @@ class GraphNode(Node):
             remote = pub.get_subscription_count
 
             def counted(msg):
+                if name not in self._recorder_ready:
+                    self._await_recorder(pub, name)
                 bus.publish(name, msg)
                 if remote() > 0:
                     publish(msg)
@@ -78,6 +99,25 @@ class GraphNode(Node):
 
         pub.publish = counted  # type: ignore[method-assign]
         return pub
+
+    def _await_recorder(self, pub, topic: str) -> None:
+        """Before the first message on ``topic``: its writer matched with ``recorder_node``'s reader (module doc)."""
+        self._recorder_ready.add(topic)
+        if not self._recorder:
+            return
+        deadline = time.monotonic() + self._recorder_match_s
+        while True:
+            infos = self.get_subscriptions_info_by_topic(topic)
+            if any(_fqn(i.node_name, i.node_namespace) == self._recorder for i in infos):
+                break
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f"{topic}: {self._recorder} has no matched subscription after "
+                                          f"{self._recorder_match_s:g} s; publishing (these messages may not be recorded)")
+                return
+            time.sleep(0.002)
+        settle = time.monotonic() + 0.1      # the pairing follows the discovery of the reader at once
+        while pub.get_subscription_count() < len(infos) and time.monotonic() < settle:
+            time.sleep(0.002)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
         """In a composed process, deferred to ``ros.intra`` (bus or DDS, decided once all nodes exist)."""
@@ -100,6 +140,10 @@ class GraphNode(Node):
         directory = self.get_parameter("stats_dir").value
         if directory:
             write_published(directory, self.get_fully_qualified_name(), self.published)
+
+
+def _fqn(name: str, namespace: str) -> str:
+    return namespace.rstrip("/") + "/" + name
 
 
 def run(factory: Callable[[], GraphNode], argv: Optional[list[str]] = None) -> int:

@@ -129,6 +129,12 @@ def _graph(opts: Options, sc: Any, scripts: Path, out: Path, singles: list[str],
     return procs
 
 
+def _await_recorder(bag: Optional[Path]) -> list[str]:
+    """Graph nodes of a recorded run send each topic's first message only once their writer has matched the
+    recorder's reader (``ros.node_base``: the recorder sees only its readers' side of a match)."""
+    return ["-p", "recorder_node:=/recorder"] if bag is not None else []
+
+
 def _foxglove(opts: Options, sc: Any, scripts: Path, logs: Path, recorded: Optional[dict[str, str]],
               sim_time: bool) -> Proc:
     """The live view (``--foxglove``): ``foxglove_bridge`` on ``--foxglove-host``:``--foxglove-port``."""
@@ -161,7 +167,7 @@ def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
     singles = ["ugv_plant", "quadrotor_leader", "efd_shape_broadcaster"] + (["formation_visualizer"] if viz else [])
     procs += _graph(opts, sc, scripts, out, singles,
                     {"ugv_plant": plant, "efd_shape_broadcaster": ["-p", f"summary_path:={summary}"],
-                     "formation_visualizer": ["-p", f"viz_output:={opts.viz}"]}, [])
+                     "formation_visualizer": ["-p", f"viz_output:={opts.viz}"]}, _await_recorder(bag))
     view = None
     if opts.foxglove:
         procs.append(_foxglove(opts, sc, scripts, out / "logs", None, True))
@@ -221,7 +227,7 @@ def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
                           logs / f"{r}_robotino_bridge.log", (f"/{r}/robotino_bridge",), role="bridge"))
     procs += _graph(opts, sc, scripts, out, ["quadrotor_leader", "efd_shape_broadcaster"],
                     {"quadrotor_leader": gate, "efd_shape_broadcaster": ["-p", f"summary_path:={summary}"]},
-                    ["-p", "use_sim_time:=false"])
+                    ["-p", "use_sim_time:=false", *_await_recorder(bag)])
     view = None
     if opts.foxglove:       # what the bag holds, and the bridges' own /tf and /diagnostics
         procs.append(_foxglove(opts, sc, scripts, logs, {**recorded, topics.TF: topics.TYPES[topics.TF],

@@ -46,7 +46,8 @@ class Proc:
     ``robots`` (the emulated robots, after the bridges), ``recorder`` (last, so
     the bag gets every message). Once reaped: ``returncode``, and ``cpu_s``
     (user + system CPU of the process and the children it waited for) over
-    ``wall_s`` (start to exit).
+    ``wall_s`` (start to exit), and ``max_rss_kib`` (the largest resident set of
+    those, KiB: ``ru_maxrss``).
     """
 
     label: str
@@ -59,6 +60,7 @@ class Proc:
     exited_wall: Optional[float] = None
     started_wall: Optional[float] = None
     cpu_s: Optional[float] = None
+    max_rss_kib: Optional[int] = None      # peak resident memory of the process and its waited-for children
 
     @property
     def wall_s(self) -> Optional[float]:
@@ -97,6 +99,7 @@ class Proc:
                 self.returncode, self.exited_wall = os.waitstatus_to_exitcode(status), time.monotonic()
                 self.popen.returncode = self.returncode
                 self.cpu_s = usage.ru_utime + usage.ru_stime
+                self.max_rss_kib = int(usage.ru_maxrss)
         return self.returncode
 
     def members(self) -> list[int]:
