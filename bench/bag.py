@@ -80,6 +80,18 @@ def _wait(pred, timeout: float) -> bool:
     return pred()
 
 
+def _recorder_after(run: Path, rs: subprocess.Popen, wait_s: float, what: str) -> int:
+    """Pid of the run's recorder, ``wait_s`` s of wall time after its bag holds its first flushed chunk."""
+    mcap = run / "bag" / "bag_0.mcap"
+    assert _wait(lambda: mcap.exists(), 120), "run's recorder did not start"
+    size0 = mcap.stat().st_size
+    assert _wait(lambda: mcap.stat().st_size > size0 + 4096 or rs.poll() is not None, 300)
+    time.sleep(wait_s)
+    pid = _pid_with_arg(f"output:={run / 'bag'}")
+    assert pid is not None and rs.poll() is None, f"the run ended before the {what}"
+    return pid
+
+
 def one_run(config: Path, kill_at: float, work: Path, env: dict[str, str]) -> dict:
     run, ref = work / "run", work / "ref"
     exe = REPO / "install" / "lib" / "uav_ugv_formation" / "recorder"
@@ -93,13 +105,7 @@ def one_run(config: Path, kill_at: float, work: Path, env: dict[str, str]) -> di
         assert _wait(lambda: (ref / "recording_summary.json").exists(), 60), "reference recorder did not start"
         rs = subprocess.Popen([str(REPO / "scripts" / "run_scenario.sh"), str(config), "--out", str(run), "--quiet"],
                               env=env, stdout=open(work / "run.out", "w"), stderr=subprocess.STDOUT)
-        mcap = run / "bag" / "bag_0.mcap"
-        assert _wait(lambda: mcap.exists(), 120), "run's recorder did not start"
-        size0 = mcap.stat().st_size
-        assert _wait(lambda: mcap.stat().st_size > size0 + 4096 or rs.poll() is not None, 300)
-        time.sleep(kill_at)
-        pid = _pid_with_arg(f"output:={run / 'bag'}")
-        assert pid is not None and rs.poll() is None, "the run ended before the kill time"
+        pid = _recorder_after(run, rs, kill_at, "kill time")
         t_kill = time.time_ns()
         os.kill(pid, signal.SIGKILL)
         rs_rc = rs.wait(timeout=600)
@@ -147,13 +153,7 @@ def stall_run(config: Path, depth: int, stall_s: float, stall_at: float, work: P
                            "--compose", "all"], env=env, stdout=open(work / "run.out", "w"), stderr=subprocess.STDOUT)
     stopped = None
     if stall_s > 0:
-        mcap = run / "bag" / "bag_0.mcap"
-        assert _wait(lambda: mcap.exists(), 120), "run's recorder did not start"
-        size0 = mcap.stat().st_size
-        assert _wait(lambda: mcap.stat().st_size > size0 + 4096 or rs.poll() is not None, 300)
-        time.sleep(stall_at)
-        pid = _pid_with_arg(f"output:={run / 'bag'}")
-        assert pid is not None and rs.poll() is None, "the run ended before the stall"
+        pid = _recorder_after(run, rs, stall_at, "stall")
         os.kill(pid, signal.SIGSTOP)
         t = time.monotonic()
         time.sleep(stall_s)

@@ -28,7 +28,9 @@ latency part: N = 3 and tvf.duration_s 45), compare_with none. Parts:
 * floor: bare rclpy Odometry round trips over the same transport (Fast DDS,
   same QoS) through rings of bench/probe.py processes; ratio graph step / floor.
 * viz (not in the default --parts): what the 3-D view costs, N = 3, recorded,
-  per --viz-compose value: run_scenario.sh --viz none (visualizer idle), tf,
+  per --viz-compose value: run_scenario.sh --viz none (no visualizer: the
+  supervisor starts none since the merge into main; bench/results/viz.json
+  was measured before, with an idle one), tf,
   all, and all with --foxglove and one WebSocket client subscribed to every
   channel: lockstep RTF, CPU of the visualizer and of the bridge per step,
   bag bytes per simulated second, messages and bytes the client got.
@@ -604,8 +606,7 @@ def part_viz(tmp: Path, domain: int, composes: list[str], repeat: int = 1) -> di
                 "medians over runs",
                 ["compose", "--viz", "bridge", "ok", "RTF", "RTF each run", "CPU ms/step (all)",
                  "visualizer CPU ms/step", "bridge CPU ms/step", "bag KiB/sim s", "client got"], rows)
-    print("  --viz none: the visualizer only holds its publishers (the graph before the 3-D view, plus one idle "
-          "process);\n  bridge: run_scenario.sh --foxglove with one WebSocket client subscribed to every channel; "
+    print("  --viz none: no visualizer (the graph without the 3-D view);\n  bridge: run_scenario.sh --foxglove with one WebSocket client subscribed to every channel; "
           "visualizer/bridge CPU: their process (compose none)")
     return out
 

@@ -111,10 +111,15 @@ def test_free_ports_are_distinct(tmp_path):
     (["--robots", "rest-emulator", "--sid-file", "/nonexistent/sid"], "--sid-file: no such file"),
 ])
 def test_bad_robot_options_are_refused_in_one_line(tmp_path, args, words):
+    _assert_refused(tmp_path, EXP2, args, words)
+
+
+def _assert_refused(tmp_path, config: Path, args: list[str], words: str) -> None:
+    """run_scenario.sh CONFIG ARGS exits 2 with one line containing ``words``, before making the run's directory."""
     err = io.StringIO()
     old, sys.stderr = sys.stderr, err
     try:
-        rc = run_scenario.main([str(EXP2), "--out", str(tmp_path / "out"), *args])
+        rc = run_scenario.main([str(config), "--out", str(tmp_path / "out"), *args])
     finally:
         sys.stderr = old
     lines = err.getvalue().splitlines()
@@ -178,7 +183,8 @@ def test_wall_clock_stamps_count_from_the_first_leader_state_and_a_silent_bridge
 
 
 # ----------------------------------------------------------------------------- stop order
-def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
+def _stopped_in_order(tmp_path, roles: list[str]) -> tuple[list[str], list[Proc]]:
+    """Start one child per role (it notes its role on SIGINT), stop them with stop_in_order: the order noted."""
     order = tmp_path / "order"
     child = ("import signal, sys, time\n"
              "def stop(*_):\n"
@@ -186,7 +192,6 @@ def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
              "signal.signal(signal.SIGINT, stop)\n"
              "print('ready', flush=True)\n"
              "while True: time.sleep(0.05)\n")
-    roles = ["recorder", "robots", "bridge", "graph", "bridge", "graph"]    # as a plan lists them
     procs = [Proc(f"{role}{i}", [sys.executable, "-c", child.format(order=str(order), role=role)],
                   tmp_path / f"{i}.log", (), role=role) for i, role in enumerate(roles)]
     for p in procs:
@@ -194,7 +199,12 @@ def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
     for p in procs:
         assert wait_for(lambda: "ready" in p.log.read_text(), 60)
     assert stop_in_order(procs, signal.SIGINT, 30.0, 30.0) == []
-    assert order.read_text().split() == ["graph", "graph", "bridge", "bridge", "robots", "recorder"]
+    return order.read_text().split(), procs
+
+
+def test_processes_stop_role_by_role_graph_bridges_robots_recorder(tmp_path):
+    order, procs = _stopped_in_order(tmp_path, ["recorder", "robots", "bridge", "graph", "bridge", "graph"])
+    assert order == ["graph", "graph", "bridge", "bridge", "robots", "recorder"]
     for p in procs:
         assert p.returncode == 0 and p.cpu_s is not None and p.cpu_s > 0 and p.wall_s > 0, p
 
@@ -268,32 +278,10 @@ def test_foxglove_adds_a_view_started_last_with_its_address(tmp_path):
     (["--robots", "rest-emulator", "--viz", "all"], "--viz all: the 3-D view runs with the simulated plant only"),
 ])
 def test_bad_view_options_are_refused_in_one_line(tmp_path, args, words):
-    err = io.StringIO()
-    old, sys.stderr = sys.stderr, err
-    try:
-        rc = run_scenario.main([str(EXP2 if "--robots" in args else CASE2), "--out", str(tmp_path / "out"), *args])
-    finally:
-        sys.stderr = old
-    lines = err.getvalue().splitlines()
-    assert rc == 2 and len(lines) == 1 and words in lines[0] and lines[0].startswith("run_scenario.sh: "), lines
-    assert not (tmp_path / "out").exists()
+    _assert_refused(tmp_path, EXP2 if "--robots" in args else CASE2, args, words)
 
 
 def test_the_view_stops_first(tmp_path):
-    order = tmp_path / "order"
-    child = ("import signal, sys, time\n"
-             "def stop(*_):\n"
-             "    open({order!r}, 'a').write({role!r} + '\\n'); sys.exit(0)\n"
-             "signal.signal(signal.SIGINT, stop)\n"
-             "print('ready', flush=True)\n"
-             "while True: time.sleep(0.05)\n")
-    roles = ["recorder", "graph", "view"]
-    procs = [Proc(f"{role}{i}", [sys.executable, "-c", child.format(order=str(order), role=role)],
-                  tmp_path / f"{i}.log", (), role=role) for i, role in enumerate(roles)]
-    for p in procs:
-        p.start(dict(os.environ))
-    for p in procs:
-        assert wait_for(lambda: "ready" in p.log.read_text(), 60)
-    assert stop_in_order(procs, signal.SIGINT, 30.0, 30.0) == []
-    assert order.read_text().split() == ["view", "graph", "recorder"]
+    order, procs = _stopped_in_order(tmp_path, ["recorder", "graph", "view"])
+    assert order == ["view", "graph", "recorder"]
     assert all(p.max_rss_kib and p.max_rss_kib > 1000 for p in procs)     # ru_maxrss of each, KiB
