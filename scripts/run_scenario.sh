@@ -4,6 +4,7 @@
 #   scripts/run_scenario.sh CONFIG [--case 1|2] [--out DIR] [--mode lockstep|realtime]
 #                           [--compose auto|none|robot|all] [--no-record] [--quiet]
 #                           [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
+#                           [--viz all|tf|none] [--foxglove [--foxglove-host H] [--foxglove-port P]]
 #
 # A thin wrapper: the supervisor is uav_ugv_formation/cli/run_scenario.py (options, what it
 # watches, the exit-status table: `scripts/run_scenario.sh --help`). It execs, so Ctrl-C and

@@ -48,7 +48,7 @@ from ..ros.convert import (StepClock, cmd_vel, leader_planar, odometry_state, ro
                            time_msg, tracking_msg)
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, RECORDED_QOS
 
 ODOM, SHAPE, LEADER = "odom", "shape", "leader"
 LEADER_HOLD_S = 0.5      # default leader_hold_s (the broadcaster holds the formation's time on the same rule)
@@ -76,8 +76,8 @@ class FormationController(GraphNode):
         self.last_out: Optional[ControlOutput] = None
         self.last_q, self.last_vel = np.zeros(3), np.zeros(2)
         self.was_stale = False
-        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, CONTROL_QOS)
-        self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, CONTROL_QOS)
+        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, RECORDED_QOS)
+        self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
             Input(ODOM, Odometry, topics.ODOM, CONTROL_QOS, trigger=True, check=odometry_problem,
                   invalid_hold_s=float(self.get_parameter("invalid_hold_s").value), reaction="commanding zero"),
