@@ -208,4 +208,4 @@ def test_viz_tf_sends_frames_only(tmp_path):
     assert "/formation/markers" not in counts and "/diagnostics" not in counts
     assert all(c["published"] == c["recorded"] for c in counts.values())
     bad = run_scenario(_short(tmp_path), tmp_path / "bad", "--viz", "some", env=graph_env())
-    assert bad.returncode == 2 and "--viz takes all, tf or none" in bad.stderr
+    assert bad.returncode == 2 and "argument --viz: invalid choice: 'some'" in bad.stderr, bad.stderr
