@@ -330,6 +330,11 @@ def test_nan_odometry_lockstep_is_filtered_and_the_run_equals_the_batch(tmp_path
         or "pose.pose.position.x is not finite" in log, log[-2000:]
     stats = json.loads((tmp_path / "run" / "stats" / "ugv1__formation_controller.json").read_text())
     assert stats["rejected_inputs"]["odom: unusable"] == len(inj.sent)
+    # the visualizer (nobody waits for it: keep-last inputs, it may miss some under load) drops the NaN
+    # odometry on input: none reached its /tf publisher to be refused there
+    viz = json.loads((tmp_path / "run" / "stats" / "formation_visualizer.json").read_text())
+    assert 0 < viz["rejected_inputs"]["ugv1/odom: unusable"] <= len(inj.sent), viz
+    assert "refused_nonfinite" not in viz, viz
 
 
 def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):

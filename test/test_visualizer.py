@@ -164,6 +164,9 @@ def test_frames_markers_and_diagnostics_in_the_bag(tmp_path, compose):
                 continue
             t = tracking[r][s]
             assert float(values["e_x [m]"]) == pytest.approx(t.e_x, abs=1e-4)
+            # the nodes' fault fields of the same tracking state (#13): never set on Sec. 7.1
+            assert (values["odom_invalid"], values["saturated"]) == ("false", "false")
+            assert float(values["reentry_scale"]) == pytest.approx(t.reentry_scale, abs=1e-3) == 1.0
             assert st.level == 0
 
     if compose != "none":
@@ -209,3 +212,26 @@ def test_viz_tf_sends_frames_only(tmp_path):
     assert all(c["published"] == c["recorded"] for c in counts.values())
     bad = run_scenario(_short(tmp_path), tmp_path / "bad", "--viz", "some", env=graph_env())
     assert bad.returncode == 2 and "argument --viz: invalid choice: 'some'" in bad.stderr, bad.stderr
+
+
+@pytest.mark.parametrize("kw, level, message", [
+    ({}, 0, "ugv1"),
+    ({"leader_stale": True}, 1, "leader state stale"),
+    ({"reentry_scale": 0.25}, 1, "re-entering after a leader loss (0.25)"),
+    ({"odom_invalid": True}, 2, "odometry unusable: commanding zero"),
+    ({"odom_invalid": True, "leader_stale": True}, 2, "odometry unusable: commanding zero"),
+    ({"e": (math.nan, 0.0, 0.0)}, 2, "error not finite"),
+    ({"saturated": True}, 0, "ugv1"),
+])
+def test_robot_status_levels_from_the_tracking_state_fields(kw, level, message):
+    """OK / WARN (leader stale, re-entry ramp) / ERROR (odometry unusable, error not finite), and the values."""
+    from uav_ugv_formation.ros import markers as mk
+    args = {"e": (0.1, -0.2, 0.03), "leader_stale": False, **kw}
+    st = mk.robot_status("ugv1", 2, args.pop("e"), 0.5, **args)
+    values = {kv.key: kv.value for kv in st.values}
+    got = st.level if isinstance(st.level, int) else ord(st.level)      # octet: bytes in rclpy
+    assert got == level and message in st.message, (got, st.message)
+    assert values["odom_invalid"] == str(bool(kw.get("odom_invalid", False))).lower()
+    assert values["saturated"] == str(bool(kw.get("saturated", False))).lower()
+    assert float(values["reentry_scale"]) == kw.get("reentry_scale", 1.0)
+    assert values["curve_distance [m]"] == "0.5000"

@@ -19,8 +19,10 @@ publishes its own topics, so the lockstep run and its numbers are unchanged:
   leader and its reference path ξ_d, labels with name and phase. The leader's
   path and the zero set, which do not change during a run (a phase), go out
   every ``static_period_s`` only;
-* ``/diagnostics`` with the markers: one status per robot (OK, WARN when its
-  leader state is stale, ERROR when its error is not finite) and one for the leader.
+* ``/diagnostics`` with the markers: one status per robot (OK; WARN when its
+  leader state is stale or it is re-entering after a leader loss; ERROR when its
+  odometry was unusable, ``TrackingState.odom_invalid``, or an error is not
+  finite) and one for the leader.
 
 Parameter ``viz_output``: ``all`` (default), ``tf`` (frames only), ``none``
 (publishers only, nothing sent: the graph and its topic list stay the same,
@@ -31,6 +33,19 @@ visualizer that falls more than 10 steps behind (a stalled process on a loaded
 machine) skips those steps' frames and markers; it never sends a step twice, and
 in lockstep never a step's frame or markers from another step's messages.
 
+Inputs (:mod:`ros.inputs`, the part of the policy that applies to a node nobody
+waits for): every message is checked as the graph's nodes check it
+(``ros.checks``: odometry finite, in range, a rotation; the shape finite and
+well formed; leader and tracking states finite); an unusable one is dropped
+before it can take its step's frame or markers, logged (throttled, naming the
+topic) and counted in the stats file (``rejected_inputs``, ``<input>:
+unusable``). So a second publisher's garbage (a fault injector's NaN odometry)
+neither hides the plant's frame of that step nor reaches a published message
+(:class:`ros.node_base.GraphNode` would refuse it). Of two usable messages of
+one step the first is shown (the policy's conflict rule). The policy's waits and
+replay do not apply: no step of the graph waits for the visualizer and it
+answers no resent step (a resent step is not repeated).
+
 Geometry in ``core/viz.py``; messages in ``ros/markers.py``. Markers are
 stamped with the step's time, so the view of a recorded bag is the run's.
 Exits 0 ``linger_s`` (wall) after ``/formation/phase`` reports PHASE_DONE.
@@ -38,6 +53,7 @@ Exits 0 ``linger_s`` (wall) after ``/formation/phase`` reports PHASE_DONE.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from typing import Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -54,6 +70,7 @@ from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..ros import markers as mk
 from ..ros import topics
+from ..ros.checks import finite_problem, memo_check, odometry_problem, shape_problem
 from ..ros.convert import StepClock, shape_sample
 from ..ros.node_base import GraphNode, run
 from ..ros.qos import CONTROL_QOS, PHASE_QOS, recorded_qos
@@ -103,6 +120,7 @@ class FormationVisualizer(GraphNode):
         self.zero_set = None
         self.zero_set_shown = False
         self.done_at: Optional[float] = None
+        self.rejected: Counter[str] = Counter()          # "<input>: unusable" -> count (ros.inputs' keys)
         self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
         if self.output in ("all", "tf"):
             for n in self.names:
@@ -115,6 +133,19 @@ class FormationVisualizer(GraphNode):
                                          lambda m, n=n: self.on_tracking(n, m), CONTROL_QOS)
             self.create_subscription(FormationShape, topics.FORMATION_SHAPE, self.on_shape, CONTROL_QOS)
         self.create_timer(0.05, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # ------------------------------------------------------------------ inputs
+    def usable(self, name: str, topic: str, msg, check) -> bool:
+        """False (logged, throttled, and counted) for a message the graph's nodes would not use."""
+        problem = memo_check(msg, check)
+        if problem is None:
+            return True
+        self.rejected[f"{name}: unusable"] += 1
+        self.throttled(f"unusable:{name}", f"{topic}: unusable message ({problem}): not shown")
+        return False
+
+    def extra_stats(self) -> dict:
+        return {"rejected_inputs": dict(self.rejected)} if self.rejected else {}
 
     # ------------------------------------------------------------------ frames
     def _send_tf(self, child: str, parent: str, stamp, pose) -> None:
@@ -130,16 +161,22 @@ class FormationVisualizer(GraphNode):
         self.static_readers = self.static_pub.get_subscription_count()
 
     def on_odom(self, name: str, msg: Odometry) -> None:
+        if not self.usable(f"{name}/odom", topics.robot_topic(name, topics.ODOM), msg, odometry_problem):
+            return
         if not self.static_sent:    # with the first odometry: the plant has seen the recorder matched
             self.send_static(msg.header.stamp)
         self._send_tf(viz.base_frame(name), viz.odom_frame(name), msg.header.stamp, msg.pose.pose)
 
     def on_leader(self, msg: LeaderStateMsg) -> None:
+        if not self.usable("leader", topics.LEADER_STATE, msg, finite_problem):
+            return
         _keep(self.leaders, self.clock.step_of(msg.header.stamp), msg)
         self._send_tf(viz.LEADER_FRAME, viz.MAP, msg.header.stamp, msg.pose)
 
     # ------------------------------------------------------------------ markers
     def on_shape(self, msg: FormationShape) -> None:
+        if not self.usable("shape", topics.FORMATION_SHAPE, msg, shape_problem):
+            return
         _keep(self.shapes, self.clock.step_of(msg.header.stamp), msg)
 
     def on_phase(self, msg: UInt8) -> None:
@@ -147,6 +184,8 @@ class FormationVisualizer(GraphNode):
             self.done_at = time.monotonic()
 
     def on_tracking(self, name: str, msg: TrackingState) -> None:
+        if not self.usable(f"{name}/tracking", topics.robot_topic(name, topics.TRACKING), msg, finite_problem):
+            return
         self.tracking[name] = msg
         if len(self.tracking) < len(self.names):
             return
@@ -200,7 +239,7 @@ class FormationVisualizer(GraphNode):
             pose = (t.pose.x, t.pose.y, t.pose.theta)
             out += mk.robot_markers(stamp, j, n, t.phase, pose, (t.reference_pose.x, t.reference_pose.y))
             statuses.append(mk.robot_status(n, t.phase, (t.e_x, t.e_y, t.e_theta), t.curve_distance,
-                                            t.leader_stale))
+                                            t.leader_stale, t.odom_invalid, t.reentry_scale, t.saturated))
         if leader is not None:
             p, r = leader.pose.position, leader.reference_position
             out += mk.leader_markers(stamp, p.z, (r.x, r.y, r.z))
@@ -210,7 +249,10 @@ class FormationVisualizer(GraphNode):
 
 
 def _keep(by_step: dict, k: int, msg, keep: int = 64) -> None:
-    """File ``msg`` under step k, keeping the ``keep`` newest steps."""
+    """File ``msg`` under step k (the first of a step stays: a resend is the same, another is a conflict),
+    keeping the ``keep`` newest steps."""
+    if k in by_step:
+        return
     by_step[k] = msg
     if len(by_step) > keep:
         del by_step[min(by_step)]

@@ -145,15 +145,29 @@ def marker_array(markers: Sequence[Marker]) -> MarkerArray:
 
 # ----------------------------------------------------------------------------- diagnostics
 def robot_status(robot: str, phase: int, e: Sequence[float], curve_distance: float,
-                 leader_stale: bool) -> DiagnosticStatus:
-    """OK; WARN when the leader state is stale; ERROR when an error is not finite."""
+                 leader_stale: bool, odom_invalid: bool = False, reentry_scale: float = 1.0,
+                 saturated: bool = False) -> DiagnosticStatus:
+    """One robot's status from its TrackingState: e = (e_x, e_y, e_θ) [m, m, rad], curve distance [m].
+
+    ERROR when an error is not finite or the step's odometry was unusable (``odom_invalid``: commanding
+    zero, pose and errors the last valid ones); WARN when the leader state is stale (held at zero) or the
+    law is ramping back in after a leader loss (``reentry_scale`` < 1); else OK. ``saturated``: the command
+    was clipped to ``robots.limits`` (a value, not a level: Sec. 7.1 never saturates).
+    """
     finite = all(math.isfinite(float(v)) for v in e)
-    level = DiagnosticStatus.ERROR if not finite else (DiagnosticStatus.WARN if leader_stale else DiagnosticStatus.OK)
-    message = "error not finite" if not finite else ("leader state stale" if leader_stale else
-                                                     viz.robot_label(robot, phase))
+    if not finite or odom_invalid:
+        level = DiagnosticStatus.ERROR
+        message = "error not finite" if not finite else "odometry unusable: commanding zero"
+    elif leader_stale or reentry_scale < 1.0:
+        level = DiagnosticStatus.WARN
+        message = "leader state stale" if leader_stale else f"re-entering after a leader loss ({reentry_scale:.2f})"
+    else:
+        level, message = DiagnosticStatus.OK, viz.robot_label(robot, phase)
     values = {"phase": viz.PHASE_NAMES.get(int(phase), str(phase)), "e_x [m]": f"{e[0]:.4f}",
               "e_y [m]": f"{e[1]:.4f}", "e_theta [rad]": f"{e[2]:.4f}",
-              "curve_distance [m]": f"{curve_distance:.4f}", "leader_stale": str(bool(leader_stale)).lower()}
+              "curve_distance [m]": f"{curve_distance:.4f}", "leader_stale": str(bool(leader_stale)).lower(),
+              "odom_invalid": str(bool(odom_invalid)).lower(), "reentry_scale": f"{float(reentry_scale):.3f}",
+              "saturated": str(bool(saturated)).lower()}
     return DiagnosticStatus(level=level, name=f"formation: {robot}", message=message, hardware_id=robot,
                             values=[KeyValue(key=k, value=v) for k, v in values.items()])
 
