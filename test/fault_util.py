@@ -1,7 +1,8 @@
 """Helpers for the fault tests: a probe node that records every graph topic, and fault injectors.
 
 The probe is a real rclpy node in the test process (its own context), spun by a
-thread; it records (topic, message) for every topic of ``topics.graph_topics``
+thread; it records (topic, message) for every topic of ``topics.graph_topics`` (without the markers and
+diagnostics of the 3-D view; with ``/tf``)
 in arrival order. Messages it is told to ignore (an injector's own, marked by
 ``child_frame_id``) are kept apart.
 """
@@ -46,7 +47,10 @@ class Probe:
         reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
         latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        for topic, typ in topics.graph_topics(robots).items():
+        # the graph's topics and /tf (frames from the odometry); not the markers and diagnostics: big arrays
+        # whose decoding in this test process made it fall seconds behind the run on a loaded machine
+        wanted = {**topics.graph_topics(robots, viz=False), topics.TF: topics.TYPES[topics.TF]}
+        for topic, typ in wanted.items():
             pkg, _, name = typ.split("/")
             cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
             self.node.create_subscription(cls, topic, lambda m, t=topic: self._got(t, m),

@@ -53,7 +53,8 @@ def test_complete_run_through_ros2_run_records_everything(tmp_path):
             run.proc.kill()
     assert rc == 0, run.text[-3000:]
     counts = json.loads((run.out / "counts.json").read_text())
-    assert len(counts) == 16 and all(c["published"] == c["recorded"] > 0 for c in counts.values()), counts
+    # 16 topics of the control loop and the 3-D view's four (ros.topics.VIZ_TOPICS: --viz all by default)
+    assert len(counts) == 20 and all(c["published"] == c["recorded"] > 0 for c in counts.values()), counts
     assert "MISMATCH" not in run.text and (run.out / "bag" / "metadata.yaml").is_file()
     assert_nothing_left(run)
 
