@@ -19,9 +19,7 @@ status  name                      meaning
 4       NODE_FAILURE              a node died, was duplicated, or stopped making progress; one line
                                   names the node and why
 5       RECORDING_INCOMPLETE      the recorder died, or the bag holds fewer messages than were
-                                  published (or more: an unknown publisher; not with
-                                  `--allow-publisher`, whose extras are printed), or it was not
-                                  closed cleanly
+                                  published, or it was not closed cleanly
 6       DIVERGED                  a state or command became non-finite, or a tracking error exceeded
                                   its documented bound
 130     INTERRUPTED               SIGINT or SIGTERM (Ctrl-C): stopped on request
