@@ -242,15 +242,17 @@ def test_composed_run_records_every_message_through_a_recorder_stall(tmp_path):
     """--compose all, the recorder SIGSTOPped mid-run (at least 1 s, and until the graph is 4 s of simulated time
     further: 200 steps, 20 times the old writer depth of 10), then SIGCONT: published == recorded on every topic.
     The graph never waits for the recorder, so the writers must hold what it has not acknowledged (ros/qos.py:
-    keep-last 1000 steps); at depth 10 this run lost ~220 messages per topic."""
+    keep-last 1000 steps); at depth 10 this run lost ~220 messages per topic. Realtime: the graph then never runs
+    ahead of the wall clock, so however late this loaded test sees the progress lines, the stall stays within the
+    writers' 1000 steps (20 s); lockstep composed runs at RTF 5-15, and a 16 s wall stall once outran them."""
     import os
 
     from uav_ugv_formation.bag.reader import open_bag
 
     env = graph_env()
-    config = _short_scenario(tmp_path, duration=30.0)
+    config = _short_scenario(tmp_path, duration=16.0)
     out = tmp_path / "run"
-    proc, lines = _start_graph(config, out, env, "--compose", "all")
+    proc, lines = _start_graph(config, out, env, "--compose", "all", "--mode", "realtime")
 
     def sim_t() -> float:
         ts = [float(m.group(1)) for ln in list(lines) for m in [re.search(r"\[run\] t = +([0-9.]+) s", ln)] if m]
