@@ -23,6 +23,8 @@ ENTRY_POINTS = [
     ("robotino_bridge", "uav_ugv_formation.nodes.robotino_bridge:main"),
     ("robotino_emulator", "uav_ugv_formation.drivers.robotino_emulator:main"),   # emulated robots (REST)
     ("robotino_loop", "uav_ugv_formation.cli.robotino_loop:main"),   # Sec. 7.2 through bridges and robots
+    ("formation_visualizer", "uav_ugv_formation.nodes.formation_visualizer:main"),   # /tf, markers
+    ("foxglove_bridge", "uav_ugv_formation.nodes.foxglove_bridge:main"),             # live view (ws://)
     ("composed", "uav_ugv_formation.nodes.composed:main"),   # several nodes in one process
     # data: recording, replay, report
     ("recorder", "uav_ugv_formation.bag.recorder:main"),
@@ -30,6 +32,7 @@ ENTRY_POINTS = [
     ("report", "uav_ugv_formation.bag.report:main"),
     ("reindex", "uav_ugv_formation.bag.reindex:main"),
     ("uav-ugv-report", "uav_ugv_formation.bag.report:main"),
+    ("render_scene", "uav_ugv_formation.bag.scene:main"),    # the Foxglove layout of a bag, as a PNG
 ]
 
 setup(

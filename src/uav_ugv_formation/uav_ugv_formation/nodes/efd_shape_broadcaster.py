@@ -67,7 +67,7 @@ from ..ros.checks import odometry_problem
 from ..ros.convert import StepClock, ipf_term_msgs, shape_msg, time_msg
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, RECORDED_QOS
 from .formation_controller import LEADER_HOLD_S
 
 LEADER = "leader"
@@ -98,7 +98,7 @@ class ShapeBroadcaster(GraphNode):
         self.positions: dict[str, np.ndarray] = {}             # last usable position per robot
         self.done_at: Optional[float] = None
         self.summary_written = False
-        self.pub = self.create_publisher(FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS)
+        self.pub = self.create_publisher(FormationShape, topics.FORMATION_SHAPE, RECORDED_QOS)
         self.phase_pub = self.create_publisher(UInt8, topics.FORMATION_PHASE, PHASE_QOS)
         self.phase_sent: Optional[int] = None
         for n in self.names:

@@ -38,7 +38,9 @@ logs its step count and wall time and exits 0. Parameters: ``scenario``,
 ``case``, ``mode``, ``step_timeout_s`` (5.0), ``resend_s`` (0.5),
 ``progress_every_s`` (2.0 simulated seconds between progress lines),
 ``wait_for_graph_s`` (30.0): before the first step, wait (at most this long)
-until every topic of the graph has its publisher, and, with
+until every topic of the graph has its publisher (``viz`` (true): the graph
+includes the 3-D view's topics, ``ros.topics.VIZ_TOPICS``; false when no
+``formation_visualizer`` runs, ``run_scenario.sh --viz none``), and, with
 ``wait_for_recorder`` (false), until the recorder reports on
 ``/recorder/matched`` that its subscription of every topic is matched, so a
 recording starts with the very first message; then ``match_settle_s`` (0.5)
@@ -81,7 +83,7 @@ from ..ros import topics
 from ..ros.checks import MAX_ABS_POSITION
 from ..ros.convert import StepClock, odometry, stamp_ns
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CLOCK_QOS, CONTROL_QOS, ESTOP_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, ESTOP_QOS, PHASE_QOS, RECORDED_QOS
 
 
 class UgvPlant(GraphNode):
@@ -95,6 +97,7 @@ class UgvPlant(GraphNode):
         self.declare_parameter("match_settle_s", 0.5)
         self.declare_parameter("command_max_age_s", 0.5)
         self.declare_parameter("command_max_future_s", 0.1)
+        self.declare_parameter("viz", True)
         self.step_timeout = float(self.get_parameter("step_timeout_s").value)
         self.resend = float(self.get_parameter("resend_s").value)
         self.progress_every = float(self.get_parameter("progress_every_s").value)
@@ -104,8 +107,8 @@ class UgvPlant(GraphNode):
         self.plant = make_plant(sc, models)
         self.case1_servo = velocity_loops(sc, models) if sc.case == 1 else None
         self.names = list(sc.robot_names)
-        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self.odom_pubs = [self.create_publisher(Odometry, topics.robot_topic(n, topics.ODOM), CONTROL_QOS)
+        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, RECORDED_QOS)   # recorded: ros/qos.py
+        self.odom_pubs = [self.create_publisher(Odometry, topics.robot_topic(n, topics.ODOM), RECORDED_QOS)
                           for n in self.names]
         ages = {}
         for p in ("command_max_age_s", "command_max_future_s"):
@@ -144,7 +147,7 @@ class UgvPlant(GraphNode):
         self.settle = float(self.get_parameter("match_settle_s").value)
         self.complete_since: float | None = None     # when the graph was first seen complete
         self.wait_recorder = bool(self.get_parameter("wait_for_recorder").value)
-        expected = topics.graph_topics(self.names)
+        expected = topics.graph_topics(self.names, viz=bool(self.get_parameter("viz").value))
         if sc.case == 1:
             expected = {t: v for t, v in expected.items() if not t.endswith("/" + topics.WHEEL_TORQUES)}
         self.expected_topics = sorted(expected)

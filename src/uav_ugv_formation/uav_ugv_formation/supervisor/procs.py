@@ -28,7 +28,7 @@ from typing import Optional, Sequence
 
 from ..core.status import ExitStatus
 
-ROLES = ("graph", "bridge", "robots", "recorder")      # in stop order
+ROLES = ("view", "graph", "bridge", "robots", "recorder")      # in stop order
 PROPAGATED = (ExitStatus.BAD_INPUT, ExitStatus.DEPLOYMENT_INCOMPLETE, ExitStatus.RECORDING_INCOMPLETE,
               ExitStatus.DIVERGED)
 
@@ -39,13 +39,15 @@ class Proc:
 
     ``nodes``: the fully qualified names of the ROS nodes it runs (for
     duplicate detection and to name who failed); ``role``, one of :data:`ROLES`
-    in stop order: ``graph`` (the scenario's nodes: they exit by themselves at
+    in stop order: ``view`` (the live view, ``foxglove_bridge``: it only listens,
+    runs until stopped, stopped first), ``graph`` (the scenario's nodes: they exit by themselves at
     the end of the run, stopped first), ``bridge`` (a Robotino bridge: runs
     until stopped, after the graph, so it sends zero to its robot last),
     ``robots`` (the emulated robots, after the bridges), ``recorder`` (last, so
     the bag gets every message). Once reaped: ``returncode``, and ``cpu_s``
     (user + system CPU of the process and the children it waited for) over
-    ``wall_s`` (start to exit).
+    ``wall_s`` (start to exit), and ``max_rss_kib`` (the largest resident set of
+    those, KiB: ``ru_maxrss``).
     """
 
     label: str
@@ -58,6 +60,7 @@ class Proc:
     exited_wall: Optional[float] = None
     started_wall: Optional[float] = None
     cpu_s: Optional[float] = None
+    max_rss_kib: Optional[int] = None      # peak resident memory of the process and its waited-for children
 
     @property
     def wall_s(self) -> Optional[float]:
@@ -96,6 +99,7 @@ class Proc:
                 self.returncode, self.exited_wall = os.waitstatus_to_exitcode(status), time.monotonic()
                 self.popen.returncode = self.returncode
                 self.cpu_s = usage.ru_utime + usage.ru_stime
+                self.max_rss_kib = int(usage.ru_maxrss)
         return self.returncode
 
     def members(self) -> list[int]:
