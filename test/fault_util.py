@@ -28,47 +28,75 @@ def stamp_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
-class Probe:
+class ProbeNode:
+    """A node of this test process on the run's domain, spun in a thread (subclasses add entities in setup)."""
+
+    def __init__(self, env: dict, name: str) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self._saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.setup()
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def setup(self) -> None:
+        pass
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.ctx.ok():
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+        self._stop.set()
+        self._thread.join(10)
+        self.ex.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+        for k, v in self._saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+class Probe(ProbeNode):
     """Subscribes to every topic of the graph of ``robots``; ``extra(node)`` may add publishers/timers."""
 
     def __init__(self, env: dict, robots: list[str], extra: Optional[Callable] = None) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from uav_ugv_formation.ros import topics
-        self._saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-        os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("fault_probe", context=self.ctx)
+        self.robots, self._extra = robots, extra
         self.lock = threading.Lock()
         self.msgs: list[tuple[str, object]] = []
+        super().__init__(env, "fault_probe")
+
+    def setup(self) -> None:
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from uav_ugv_formation.ros import topics
         reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000)
         latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         # the graph's topics and /tf (frames from the odometry); not the markers and diagnostics: big arrays
         # whose decoding in this test process made it fall seconds behind the run on a loaded machine
-        wanted = {**topics.graph_topics(robots, viz=False), topics.TF: topics.TYPES[topics.TF]}
+        wanted = {**topics.graph_topics(self.robots, viz=False), topics.TF: topics.TYPES[topics.TF]}
         for topic, typ in wanted.items():
             pkg, _, name = typ.split("/")
             cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
             self.node.create_subscription(cls, topic, lambda m, t=topic: self._got(t, m),
                                           latched if topic == topics.FORMATION_PHASE else reliable)
-        self.extra = extra(self.node) if extra is not None else None
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self.running = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+        self.extra = self._extra(self.node) if self._extra is not None else None
 
     def _got(self, topic: str, msg) -> None:
         with self.lock:
             self.msgs.append((topic, msg))
-
-    def _spin(self) -> None:
-        while self.running and self.ctx.ok():
-            self.ex.spin_once(timeout_sec=0.05)
 
     def on(self, topic: str) -> list:
         with self.lock:
@@ -77,19 +105,6 @@ class Probe:
     def count(self) -> int:
         with self.lock:
             return len(self.msgs)
-
-    def close(self) -> None:
-        self.running = False
-        self.thread.join(10)
-        self.ex.shutdown()
-        self.node.destroy_node()
-        import rclpy
-        rclpy.shutdown(context=self.ctx)
-        for k, v in self._saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
 
 
 def nonfinite_messages(probe: Probe) -> list[tuple[str, str]]:

@@ -28,6 +28,7 @@ from typing import Optional
 import pytest
 import yaml
 
+from fault_util import ProbeNode
 from graph_util import REPO, SCRIPTS, graph_env, processes_matching, require_graph, wait_for
 
 CASE2 = REPO / "config" / "sim_case2.yaml"
@@ -92,47 +93,6 @@ class Run:
 
     def verdict(self) -> dict:
         return json.loads((self.out / "run.json").read_text())
-
-
-class ProbeNode:
-    """A node of this test process on the run's domain, spun in a thread (subclasses add entities in setup)."""
-
-    def __init__(self, env: dict, name: str) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        self._saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node(name, context=self.ctx)
-        self.setup()
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def setup(self) -> None:
-        pass
-
-    def _spin(self) -> None:
-        while not self._stop.is_set():
-            self.ex.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        import rclpy
-        self._stop.set()
-        self._thread.join(10)
-        self.ex.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
-        for k, v in self._saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
 
 
 class EstopProbe(ProbeNode):

@@ -14,7 +14,7 @@ import subprocess
 import pytest
 
 from graph_util import REPO, executable, graph_env, require_graph, wait_for
-from test_faults_process import ProbeNode
+from fault_util import ProbeNode
 
 CASE2 = REPO / "config" / "sim_case2.yaml"
 ROBOTS = ("ugv1", "ugv2", "ugv3")
