@@ -13,6 +13,10 @@
   ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST, the RMW is Fast DDS and no profile file
   is set already. Transports as Fast DDS's builtin ones (shared memory + UDPv4),
   only the range differs.
+
+  Writers announce (heartbeat) every 0.1 s instead of Fast DDS's 3 s, as in
+  config/fastdds_default.xml (see there: a reader that missed samples, e.g. a process
+  paused or starved, delivered nothing for up to 3 s after it came back).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -35,4 +39,12 @@
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>
+  <data_writer profile_name="uav_localhost_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod>
+        <sec>0</sec>
+        <nanosec>100000000</nanosec>
+      </heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>

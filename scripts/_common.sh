@@ -2,8 +2,9 @@
 # Shared helpers for the scripts in this folder; source it, don't run it.
 #
 #   UAV_ROOT              repo root
-#   uav_activate          activate .venv and source install/setup.bash (and, under
-#                         localhost-only discovery, config/fastdds_localhost.xml: see there)
+#   uav_activate          activate .venv and source install/setup.bash (and, for Fast DDS
+#                         without a profile of the user's, config/fastdds_default.xml or,
+#                         under localhost-only discovery, config/fastdds_localhost.xml)
 #   tf2_msgs_provider     the ROS prefix that has its own tf2_msgs (setup.sh skips ours then)
 #   run_exe PKG EXE ARGS  `ros2 run PKG EXE ARGS` when ros2 is on PATH, else the
 #                         executable colcon installed under install/ (UAV_EXEC=1: exec it)
@@ -23,11 +24,19 @@ uav_activate() {
     # shellcheck disable=SC1091
     source "$UAV_ROOT/install/setup.bash"
     ((had_u)) && set -u
-    # Localhost-only discovery reaches 4 participants' ports by default: widen it for
-    # large graphs, unless the user has a Fast DDS profile of their own.
-    if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST && "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" == rmw_fastrtps_cpp &&
+    # Unless the user has a Fast DDS profile of their own: writers announce every 0.1 s
+    # (config/fastdds_default.xml: a reader that missed samples waited up to 3 s), and
+    # localhost-only discovery, which reaches 4 participants' ports by default, is widened
+    # for large graphs (config/fastdds_localhost.xml). UAV_FASTDDS_PROFILE names the one
+    # chosen here, so scripts with a profile of their own (run_host.sh) may replace it.
+    if [[ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" == rmw_fastrtps_cpp &&
           -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]]; then
-        export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_localhost.xml"
+        if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST ]]; then
+            export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_localhost.xml"
+        else
+            export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_default.xml"
+        fi
+        export UAV_FASTDDS_PROFILE="$FASTRTPS_DEFAULT_PROFILES_FILE"
     fi
     return 0
 }

@@ -215,24 +215,30 @@ def test_composed_graph_gives_the_same_run(tmp_path, compose):
 
 
 @pytest.mark.parametrize("range_, preset, expected", [
-    ("LOCALHOST", None, "config/fastdds_localhost.xml"),     # widened initial-peer range
+    ("LOCALHOST", None, "config/fastdds_localhost.xml"),     # widened initial-peer range, 0.1 s heartbeats
     ("LOCALHOST", "/my/own.xml", "/my/own.xml"),              # a user's profile is kept
-    ("SUBNET", None, ""),                                     # multicast discovery: nothing to do
+    ("SUBNET", None, "config/fastdds_default.xml"),           # multicast discovery: 0.1 s heartbeats only
+    ("SUBNET", "/my/own.xml", "/my/own.xml"),
 ])
-def test_localhost_discovery_gets_the_wide_initial_peer_profile(range_, preset, expected):
+def test_fast_dds_gets_our_profile_unless_the_user_has_one(range_, preset, expected):
     import os
     import xml.etree.ElementTree as ET
-    env = {k: v for k, v in os.environ.items() if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")}
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE", "UAV_FASTDDS_PROFILE")}
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = range_
     if preset:
         env["FASTRTPS_DEFAULT_PROFILES_FILE"] = preset
     p = subprocess.run(["bash", "-c", f'source "{SCRIPTS}/_common.sh" && uav_activate && '
-                                      'echo "${FASTRTPS_DEFAULT_PROFILES_FILE:-}"'],
+                                      'echo "${FASTRTPS_DEFAULT_PROFILES_FILE:-}|${UAV_FASTDDS_PROFILE:-}"'],
                        capture_output=True, text=True, timeout=60, env=env)
     assert p.returncode == 0, p.stderr
-    got = p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
+    got, ours = p.stdout.strip().splitlines()[-1].split("|")
     assert got == (str(REPO / expected) if expected.startswith("config/") else expected)
+    assert ours == (got if expected.startswith("config/") else "")       # what run_host.sh may replace
     if expected.startswith("config/"):
         ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
         root = ET.parse(got).getroot()
-        assert root.find(".//f:maxInitialPeersRange", ns).text == "64"
+        hb = root.find(".//f:data_writer/f:times/f:heartbeatPeriod", ns)
+        assert (int(hb.find("f:sec", ns).text), int(hb.find("f:nanosec", ns).text)) == (0, 100_000_000)
+        peers = root.find(".//f:maxInitialPeersRange", ns)
+        assert (peers.text if peers is not None else None) == ("64" if range_ == "LOCALHOST" else None)
