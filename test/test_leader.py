@@ -296,3 +296,41 @@ def test_start_window_peaks_as_documented(ref):
     assert speed.max() == pytest.approx(16.0 / 9.0 * v, rel=1e-6)
     assert ts[speed.argmax()] == pytest.approx(2.0 * b_s / 3.0, abs=1e-3)
     assert acc.max() == pytest.approx(4.62 * v / b_s, rel=2e-3)
+
+
+# ---------------------------------------------------------------- realtime leader's Task-2 time (core.task_clock)
+def test_task_clock_follows_a_fresh_shape_carried_to_the_tick():
+    from uav_ugv_formation.core.task_clock import track_task_time
+    dt = 0.02
+    assert track_task_time(None, 3.0, 0.1, dt) == pytest.approx(3.12)        # first Task-2 tick: the target
+    assert track_task_time(None, 3.0, 2.6, dt) == pytest.approx(3.02)        # ... a stale one not carried
+    assert track_task_time(3.10, 3.09, 0.01, dt) == pytest.approx(3.12)      # on time: τ_s + age + dt
+
+
+def test_task_clock_runs_on_its_own_while_shapes_are_stale_and_never_jumps():
+    from uav_ugv_formation.core.task_clock import track_task_time
+    dt = 0.02
+    # the leader comes back from a pause: its latest shape is 2.6 s old and held at 3.54 (mission clock held);
+    # for 2.5 s (125 ticks) no fresh shape comes, then fresh shapes say the mission is at 6.1 s
+    tau, taus = 3.06, []
+    for _ in range(125):
+        tau = track_task_time(tau, 3.54, 2.6, dt)
+        taus.append(tau)
+    assert taus[-1] == pytest.approx(3.06 + 125 * dt)                        # its own clock: dt per tick
+    for k in range(200):
+        tau = track_task_time(tau, 6.1 + k * dt, 0.0, dt)
+        taus.append(tau)
+    rises = np.diff(taus)
+    assert rises.min() >= 0.0 and rises.max() == pytest.approx(1.5 * dt)      # monotone, at most 1.5 dt
+    assert taus[-1] == pytest.approx(6.1 + 199 * dt + dt)                     # caught up with the mission
+    # a held mission clock (fresh shapes, constant time) holds a leader that is ahead
+    assert track_task_time(5.0, 4.0, 0.0, dt) == 5.0
+
+
+def test_task_clock_is_the_lockstep_rule_when_on_time():
+    """On time (age 0), τ_k+1 = τ_s + dt: sim.next_task_time's rule."""
+    from uav_ugv_formation.core.task_clock import track_task_time
+    dt, tau = 0.02, None
+    for k in range(50):
+        tau = track_task_time(tau, k * dt, 0.0, dt)
+        assert tau == pytest.approx((k + 1) * dt, abs=1e-12)

@@ -26,9 +26,11 @@ reappear at the hover point of Task 1.
 Realtime (``mode: realtime``): a timer of period dt on the node's clock (the
 plant's ``/clock`` under ``use_sim_time``, the wall clock on real robots, where
 no plant runs) advances the leader by one dt per tick (never more: after a
-pause it goes on from the state it had), tracking the Task-2 time
-extrapolated from the latest shape (not when that shape is older than
-``shape_max_age_s``, 0.5 s: then its own Task-2 time), and publishes the state
+pause it goes on from the state it had), tracking the Task-2 time of
+:func:`core.task_clock.track_task_time`: the latest shape's, carried to the
+tick, while that shape is at most ``shape_max_age_s`` (0.5 s) old, else its
+own clock's; never backwards, and catching up at most ``task_time_max_rate``
+(1.5) times real time, so the reference never jumps. It publishes the state
 stamped with the current time. With ``wait_for_recorder_topics`` set (a run through Robotino
 bridges, where no plant holds the start) the first tick waits until the
 recorder records every listed topic (:mod:`ros.recorder_gate`).
@@ -50,6 +52,7 @@ from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, Trac
 
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..core.quadrotor import leader_from_config
+from ..core.task_clock import track_task_time
 from ..ros import recorder_gate, topics
 from ..ros.checks import shape_problem
 from ..ros.convert import StepClock, leader_msg, stamp_ns, time_msg
@@ -67,7 +70,10 @@ class QuadrotorLeaderNode(GraphNode):
         self.declare_parameter("remark_6_2", False)
         self.declare_parameter("resend_s", 0.25)
         self.declare_parameter("shape_max_age_s", 0.5)
+        self.declare_parameter("task_time_max_rate", 1.5)
         self.shape_max_age = float(self.get_parameter("shape_max_age_s").value)
+        self.task_time_max_rate = float(self.get_parameter("task_time_max_rate").value)
+        self.t_task = None              # realtime: the Task-2 time tracked at the last tick (core.task_clock)
         self.frame = str(self.get_parameter("frame_id").value)
         self.resend_ns = int(float(self.get_parameter("resend_s").value) * 1e9)
         self.sent_k = -1                # step of the last published state, and when (steady ns)
@@ -139,9 +145,11 @@ class QuadrotorLeaderNode(GraphNode):
             else:
                 self._resume(shape, "first shape")
                 age = (view.stamp_ns - stamp_ns(shape.header.stamp)) * 1e-9
-                # a shape older than shape_max_age_s is not extrapolated: after a pause the first tick can
-                # come before the shapes queued meanwhile (2.6 s old: a 13 m jump of the reference for a tick)
-                t_task = max(0.0, shape.task_time + (age if age <= self.shape_max_age else 0.0) + dt)
+                # continuous, monotone, at most task_time_max_rate x real time (core.task_clock: a stale
+                # shape's time froze the reference for 2.5 s after a pause, then it jumped 12.6 m)
+                t_task = track_task_time(self.t_task, shape.task_time, age, dt, self.shape_max_age,
+                                         self.task_time_max_rate)
+                self.t_task = t_task
             self.stepped = True
             state = self.leader.step(t_task, self.feedback())
             self.k += 1
