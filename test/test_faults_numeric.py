@@ -30,7 +30,7 @@ from uav_ugv_formation.core.status import ExitStatus
 
 from graph_util import REPO, executable, graph_env, require_graph, stop, wait_for
 from uav_ugv_formation.core.command_gate import (CONFLICT, FUTURE, LATE_DUPLICATE, NONFINITE, OUT_OF_ORDER, STALE,
-                                                 CommandGate)
+                                                 CommandGate, latency_summary)
 from uav_ugv_formation.core.formation import PHASE_DONE, PHASE_TVF, ShapeBroadcasterCore
 from uav_ugv_formation.core.limits import (RobotLimits, acceleration_capability, ramp, reentry_time,
                                            saturate_command, saturate_torques)
@@ -108,6 +108,15 @@ def test_command_gate_lockstep_rules():
     # no renewal for more than max_age: zero
     assert g.applied(now + g.max_age_ns).tolist() == [[1.0, 2.0], [0.0, 0.0]]
     assert g.applied(now + g.max_age_ns + 1).tolist() == [[0.0, 0.0], [0.0, 0.0]]
+
+
+def test_latency_summary_percentiles_of_counted_ticks():
+    """50 ticks at 0 steps, 45 at 1, 5 at 5 (dt 0.02 s): p50 0 s, p95 0.02 s (the 95th tick), max 0.1 s."""
+    s = latency_summary({0: 50, 1: 45, 5: 5}, 0.02)
+    assert s == {"p50_s": 0.0, "p95_s": pytest.approx(0.02), "max_s": pytest.approx(0.1), "ticks": 100}
+    s = latency_summary({3: 1}, 0.02)
+    assert s["p50_s"] == s["p95_s"] == s["max_s"] == pytest.approx(0.06) and s["ticks"] == 1
+    assert latency_summary({}, 0.02) == {"p50_s": 0.0, "p95_s": 0.0, "max_s": 0.0, "ticks": 0}
 
 
 def test_command_gate_realtime_rules():
@@ -319,6 +328,10 @@ def _log(tmp_path, name) -> str:
     return (tmp_path / "run" / "logs" / f"{name}.log").read_text()
 
 
+def _latency(tmp_path) -> dict:
+    return json.loads((tmp_path / "run" / "stats" / "ugv_plant.json").read_text()).get("actuation_latency_s")
+
+
 def _summary(tmp_path) -> dict:
     return json.loads((tmp_path / "run" / "summary.json").read_text())
 
@@ -385,12 +398,12 @@ def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):
     for node in ("ugv1_formation_controller", "ugv1_torque_controller"):
         log = _log(tmp_path, node)
         assert "/ugv1/odom: unusable message" in log and "since the last report" in log, (node, log[-2000:])
-    # the outcome: the run completes; ugv1's held steps are left out of its Table 2 row and counted. Known
-    # defect (issue #13 left open): in realtime a Case-2 robot can fall into a saturated oscillation (v, w at
-    # +-20) and its error grows past tvf.max_error_m; the run must then say so (exit 6 naming the robot)
+    # the outcome: the run completes; ugv1's held steps are left out of its Table 2 row and counted. Realtime
+    # latency beyond what the controllers' prediction covers (bench/latency.py) can still make a Case-2 robot
+    # diverge; the run must then say so (exit 6 naming the robot)
     if rc == ExitStatus.DIVERGED:
         assert "Task-2 error" in out and "exceeds tvf.max_error_m" in out and _summary(tmp_path)["diverged"], out
-        print(f"\nNaN odometry, realtime: the run diverged (known realtime defect), told as exit 6")
+        print(f"\nNaN odometry, realtime: the run diverged (latency: {_latency(tmp_path)}), told as exit 6")
         return
     assert rc == 0, out[-3000:]
     row = _summary(tmp_path)["tvf"]["ugv1"]
@@ -418,9 +431,10 @@ def _pause_leader(seconds: float, from_task_s: float = 3.0):
 def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     config = _scenario(tmp_path, duration=14.0)
     rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0))
-    # Known defect (issue #13 left open): in realtime, after the re-entry ramp a robot can fall into a saturated
-    # oscillation (v_c, w_c flipping at +-20; 31 m of error in one fresh-clone run on a quiet machine). The run
-    # must then fail as diverged, naming the robot; the hold, the ramp's start and the limits are still checked.
+    # Realtime on a loaded host: the Case-2 loop diverges beyond ~0.1 s of odometry-to-torque latency unless
+    # the pose is predicted by it (bench/latency.py); the controllers do, by the latency the plant measured.
+    # A run whose latency outgrows that must fail as diverged, naming the robot; the hold, the ramp's start
+    # and the limits are checked either way.
     diverged = mode == "realtime" and rc == ExitStatus.DIVERGED
     if diverged:
         assert "Task-2 error" in out and "exceeds tvf.max_error_m" in out, out[-3000:]
@@ -428,6 +442,15 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
         assert rc == 0, out[-3000:]
     assert nonfinite_messages(probe) == []
     sc = load_scenario(config)
+    if mode == "realtime":           # the plant counted how old each applied command was, and the run says it
+        lat = json.loads((tmp_path / "run" / "stats" / "ugv_plant.json").read_text())["actuation_latency_s"]
+        assert set(lat) == set(sc.robot_names)
+        assert all(v["ticks"] > 0 and 0.0 <= v["p50_s"] <= v["p95_s"] <= v["max_s"] for v in lat.values()), lat
+        assert "pose-to-torque latency at the plant" in out
+        for n in sc.robot_names:     # each controller predicted its pose by the latency the plant published
+            h = json.loads((tmp_path / "run" / "stats" / f"{n}__formation_controller.json").read_text())
+            h = h["latency_compensation_s"]
+            assert h["steps"] > 0 and 0.0 <= h["mean"] <= h["max"] <= 0.5, (n, h)
     lim = sc.limits
     report = []
     for n in sc.robot_names:
@@ -479,7 +502,8 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     s = _summary(tmp_path)
     if diverged:
         assert s["tvf"]["held_s"] > 0.0 and s["diverged"], s.get("diverged")
-        print(f"\nleader paused 3 s, realtime: the run diverged after the return (known defect), told as exit 6")
+        print(f"\nleader paused 3 s, realtime: the run diverged after the return (latency: {_latency(tmp_path)}), "
+              f"told as exit 6")
         return
     assert s["tvf"]["held_s"] > 0.0 and s["diverged"] is None
     assert all(s["tvf"][n]["held_samples"] > 0 for n in sc.robot_names)

@@ -166,3 +166,21 @@ def test_heading_17_18_of_a_circle_closed_form(omega):
     assert heading_from_velocity(p_dot, p_ddot, want_theta + 2 * math.pi)[0] == pytest.approx(
         want_theta + 2 * math.pi, abs=1e-12)
     assert heading_from_velocity(np.array([1e-4, 0.0]), p_ddot, 0.77) == (0.77, 0.0)
+
+
+# ---------------------------------------------------------------- latency compensation: (11) predicted
+@pytest.mark.parametrize("v, w", [(1.5, 0.0), (2.0, 0.8), (-1.0, -2.5), (0.0, 3.0), (3.0, 1e-8)])
+def test_predict_pose_is_the_exact_solution_of_11(v, w):
+    """predict_pose against (11) integrated with small RK4 steps (constant v, w), d = 0.05 m, 0.1 s."""
+    from uav_ugv_formation.core.kinematic import predict_pose
+    d, tau, q0 = 0.05, 0.1, np.array([1.0, -2.0, 0.7])
+
+    def f(q):
+        return np.array([v * math.cos(q[2]) - d * w * math.sin(q[2]), v * math.sin(q[2]) + d * w * math.cos(q[2]), w])
+    q, n = q0.copy(), 1000
+    h = tau / n
+    for _ in range(n):
+        k1 = f(q); k2 = f(q + h / 2 * k1); k3 = f(q + h / 2 * k2); k4 = f(q + h * k3)
+        q = q + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert np.allclose(predict_pose(q0, v, w, tau, d), q, atol=1e-10)
+    assert np.allclose(predict_pose(q0, v, w, 0.0, d), q0, atol=0.0)

@@ -85,3 +85,64 @@ def test_robotino_experiments_deploy_and_track(name):
     if sc.tvf_duration_s > 0:
         assert max(r["mean_abs_ex"] for r in res.table2()) < 0.05
         assert max(r["mean_abs_ey"] for r in res.table2()) < 0.05
+
+
+# ---------------------------------------------------------------- pose-to-torque latency (realtime, emulated)
+def test_seen_step_is_the_latest_odometry_never_older_than_before():
+    from uav_ugv_formation.core.sim import seen_step
+    assert seen_step(10, 5, 0) == 10          # no latency: this step
+    assert seen_step(10, 5, 3) == 7           # 3 steps old
+    assert seen_step(10, 8, 3) == 8           # never older than the one acted on before
+    assert seen_step(2, -1, 5) == 0           # not before step 0
+    assert seen_step(10, 5, -2) == 10         # a negative latency is none
+
+
+def test_zero_latency_is_the_lockstep_run_exactly(results):
+    sc = load_scenario(CONFIG / "sim_case2.yaml")
+    res = simulate(sc, latency=lambda k: 0)
+    for n in sc.robot_names:
+        assert np.array_equal(res.robots[n], results[2].robots[n]), n
+
+
+@pytest.fixture(scope="module")
+def latency_runs():
+    sc = load_scenario(CONFIG / "sim_case2.yaml")
+    runs = {L: simulate(sc, latency=lambda k, L=L: L) for L in (2, 5)}
+    runs["5 compensated"] = simulate(sc, latency=lambda k: 5, horizon=lambda k, lat: 5.0)
+    return sc, runs
+
+
+def _settles(sc, res, level=0.1, last_s=5.0):
+    m = res.tvf_mask()
+    n_last = int(round(last_s / sc.dt))
+    return {n: float(np.hypot(res.column(n, "e_x"), res.column(n, "e_y"))[m][-n_last:].max()) for n in sc.robot_names}
+
+
+def test_case2_tracks_through_40_ms_of_latency(latency_runs):
+    """40 ms (2 steps) odometry-to-torque: Sec. 7.1 Case 2 stays bounded (bench/latency.py: up to 80 ms),
+    with a lag of about speed x latency (5 m/s x 40 ms = 0.2 m; measured 0.22-0.25 m over the last 5 s)."""
+    sc, runs = latency_runs
+    assert runs[2].summary()["diverged"] is None
+    worst = _settles(sc, runs[2])
+    assert max(worst.values()) < 0.5, worst
+
+
+def test_case2_diverges_at_100_ms_of_latency_and_says_so(latency_runs):
+    """100 ms (5 steps): the Case-2 cascade (kinematic law with K_v = 5 over the K4 = 1.5 torque loop)
+    falls into a saturated oscillation; the summary names every robot beyond tvf.max_error_m (exit 6)."""
+    sc, runs = latency_runs
+    s = runs[5].summary()
+    assert s["diverged"], s["diverged"]
+    assert all("exceeds tvf.max_error_m" in line for line in s["diverged"])
+    named = {line.split(":")[0] for line in s["diverged"]}
+    assert named and named <= set(sc.robot_names)
+
+
+def test_predicting_the_pose_by_the_latency_restores_the_loop(latency_runs):
+    """The same 100 ms, the controllers acting on the pose predicted 100 ms ahead (predict_pose): bounded
+    again (measured 0.20-0.27 m over the last 5 s; the torque loop still acts on 100 ms old velocities)."""
+    sc, runs = latency_runs
+    res = runs["5 compensated"]
+    assert res.summary()["diverged"] is None
+    worst = _settles(sc, res)
+    assert max(worst.values()) < 0.5, worst

@@ -526,6 +526,20 @@ def published_counts(stats_dir: Path) -> dict[str, int]:
     return out
 
 
+def latency_line(stats_dir: Path) -> str:
+    """Realtime: the plant's pose-to-torque latency per robot (``actuation_latency_s``), one line; '' if none."""
+    try:
+        lat = json.loads((stats_dir / "ugv_plant.json").read_text()).get("actuation_latency_s") or {}
+    except (OSError, ValueError, AttributeError):
+        return ""
+    if not lat:
+        return ""
+    return ("[run] pose-to-torque latency at the plant (realtime; the Case-2 loop of Sec. 7.1 diverges beyond "
+            "about 0.1 s, bench/latency.py): " + ", ".join(
+                f"{n} p50 {v['p50_s'] * 1e3:.0f} ms, p95 {v['p95_s'] * 1e3:.0f} ms, max {v['max_s'] * 1e3:.0f} ms"
+                for n, v in lat.items()))
+
+
 def diverged_nodes(stats_dir: Path) -> list[str]:
     """The one-line reasons a node wrote to its stats file when it diverged (the plant: ``diverged``,
     one per robot, naming it and its state), in file order."""
@@ -605,6 +619,9 @@ def finish(sup: Supervisor) -> int:
         report_counts(out, plan.bag, o, faulted, extra_allowed=bool(sup.opts.allow_publishers))
     for line in diverged_nodes(out / "stats"):        # the plant named each robot whose state diverged
         o.add(ExitStatus.DIVERGED, f"diverged: {line}")
+    latency = latency_line(out / "stats")
+    if latency:
+        print(latency, flush=True)
     if plan.summary.is_file() and (o.done or o.interrupted):
         s = json.loads(plan.summary.read_text())
         status, lines = summary_verdict(s)

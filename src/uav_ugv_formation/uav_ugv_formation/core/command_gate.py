@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Mapping, Optional
 
 import numpy as np
 
@@ -93,4 +93,20 @@ class CommandGate:
         return np.where(self.fresh(now_ns)[:, None], self.value, 0.0)
 
 
-__all__ = ["CommandGate", "STALE", "FUTURE", "NONFINITE", "CONFLICT", "LATE_DUPLICATE", "OUT_OF_ORDER"]
+def latency_summary(counts: Mapping[int, int], dt: float) -> dict[str, float]:
+    """p50, p95 and largest pose-to-torque latency [s] from ``counts`` (latency in steps -> ticks), ``dt`` [s].
+
+    The plant (realtime) counts, at each tick, how many steps old the command it applies is: the command
+    carries the stamp of the odometry it was computed from, so this is the whole loop's latency, odometry
+    to actuation. Returns {"p50_s", "p95_s", "max_s", "ticks"}; zeros when nothing was counted.
+    """
+    steps = np.array(sorted(counts), dtype=float)
+    n = np.array([counts[int(k)] for k in steps], dtype=float)
+    if n.sum() <= 0:
+        return {"p50_s": 0.0, "p95_s": 0.0, "max_s": 0.0, "ticks": 0}
+    cdf = np.cumsum(n) / n.sum()
+    pct = (lambda q: float(steps[int(np.searchsorted(cdf, q))]) * dt)
+    return {"p50_s": pct(0.5), "p95_s": pct(0.95), "max_s": float(steps[-1]) * dt, "ticks": int(n.sum())}
+
+
+__all__ = ["latency_summary", "CommandGate", "STALE", "FUTURE", "NONFINITE", "CONFLICT", "LATE_DUPLICATE", "OUT_OF_ORDER"]

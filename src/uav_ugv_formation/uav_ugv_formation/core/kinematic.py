@@ -152,6 +152,26 @@ def control_law(e: np.ndarray, ref: Reference, gains: KinematicGains, xi_w: floa
     return v_c, w_c
 
 
+def predict_pose(q: np.ndarray, v: float, w: float, tau: float, d: float) -> np.ndarray:
+    """The pose of (11) ``tau`` [s] ahead at constant (``v`` [m/s], ``w`` [rad/s]): exact, (3,) [m, m, rad].
+
+    (11) moves the point P = C + d (cos θ, sin θ) at distance ``d`` [m] ahead of the axle centre C,
+    and C moves on an arc: C' = C + (v/w)(sin θ' − sin θ, cos θ − cos θ'), θ' = θ + w τ (a straight
+    line v τ (cos θ, sin θ) as w → 0, by the series of the same form). ``q`` = (x, y, θ) of P.
+    Latency compensation: a command computed from odometry that is ``tau`` old when it acts, acts on
+    the predicted pose (bench/latency.py).
+    """
+    x, y, th = float(q[0]), float(q[1]), float(q[2])
+    th2 = th + w * tau
+    a = w * tau
+    if abs(a) > 1e-6:
+        dcx, dcy = (v / w) * (math.sin(th2) - math.sin(th)), (v / w) * (math.cos(th) - math.cos(th2))
+    else:                       # sin(θ + a) − sin θ = a cos θ − a²/2 sin θ + O(a³), times v τ / a
+        dcx = v * tau * (math.cos(th) - 0.5 * a * math.sin(th))
+        dcy = v * tau * (math.sin(th) + 0.5 * a * math.cos(th))
+    return np.array([x + dcx + d * (math.cos(th2) - math.cos(th)), y + dcy + d * (math.sin(th2) - math.sin(th)), th2])
+
+
 def lyapunov(e: np.ndarray, gains: KinematicGains) -> float:
     """Q_j of (34) [m²] for the error ``e`` (3,) [m, m, rad] and ``gains`` (K_y [1/m])."""
     return float(0.5 * (e[0] ** 2 + e[1] ** 2) + (1.0 - math.cos(e[2])) / gains.K_y)

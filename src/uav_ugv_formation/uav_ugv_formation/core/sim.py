@@ -29,7 +29,7 @@ turns it into exit status 6.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
@@ -40,6 +40,7 @@ from .field import FieldChoice
 from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
                         ShapeBroadcasterCore, ShapeSample)
 from .ipf import IPF
+from .kinematic import predict_pose, tracking_error
 from .metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, TABLE2_ROWS, table2
 from .quadrotor import LeaderState, leader_from_config
 from .scenario import Scenario
@@ -182,16 +183,37 @@ def next_task_time(shape: ShapeSample, dt: float) -> float:
     return shape.task_time + dt if shape.phase != PHASE_DEPLOYMENT else 0.0
 
 
-def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None) -> SimulationResult:
+def seen_step(k: int, previous: int, latency_steps: int) -> int:
+    """The plant step whose state the graph acts on at step k: src_k = max(src_{k-1}, k − L_k), in [0, k].
+
+    A realtime graph acts on the latest odometry it has, so src never goes back (messages arrive in order);
+    ``latency_steps`` L_k >= 0 is how old that odometry is at the plant's tick.
+    """
+    return min(k, max(previous, k - max(0, int(latency_steps)), 0))
+
+
+def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None,
+             latency: Optional[Callable[[int], int]] = None,
+             horizon: Optional[Callable[[int, int], float]] = None) -> SimulationResult:
     """Run Task 1 then Task 2 of scenario ``sc``; return logs and metrics.
 
     Per step k: leader state L_k; shape S_k from the robots' positions and L_k;
     each controller's command from (q_k, L_k, S_k); the velocity loop; then the
     plant, the leader (tracking Task-2 time S_k.task_time + dt) and the
     deployment references advance by dt.
+
+    ``latency`` (None: the lockstep graph, exactly): steps of pose-to-torque latency at step k, as in a
+    realtime graph on a loaded host (:func:`seen_step`): each controller and velocity loop of step k works
+    on the plant state of step src_k instead of k, while the shape's switch test, the logs and the errors
+    (23) reported are of the true state of step k. bench/latency.py measures the loop's margin with it.
+    ``horizon`` (with ``latency``): steps h_k(k, k − src_k) the controllers predict that pose forward by
+    (:func:`kinematic.predict_pose`, with the velocities of the same odometry) before their law: latency
+    compensation as the realtime graph does it (bench/latency.py compares it with none).
     """
     dt = sc.dt
     parts = sim_parts(sc)
+    past: list[np.ndarray] = []             # plant states of steps src_{k-1} .. k (latency only)
+    src = -1
     leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
                                                       parts.controllers)
     logs = [RobotLog() for _ in sc.robot_names]
@@ -205,11 +227,22 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
         shape = broadcaster.step(t, [s[:2] for s in states], lp.p, lp.psi)
         if shape.phase == PHASE_DONE:
             break
+        seen = states
+        if latency is not None:
+            past.append(states.copy())
+            new_src = seen_step(k, src, latency(k))
+            del past[:len(past) - 1 - (k - new_src)]
+            src, seen = new_src, past[0]
         taus = np.zeros((sc.n_robots, 2))
         for j, ctrl in enumerate(controllers):
             s = states[j]
-            out = ctrl.step(s[:3], lp, shape)
-            taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), s[3:5], dt)
+            q = seen[j][:3]
+            if horizon is not None and seen is not states:
+                q = predict_pose(q, seen[j][3], seen[j][4], horizon(k, k - src) * dt, sc.ugv.d)
+            out = ctrl.step(q, lp, shape)
+            taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), seen[j][3:5], dt)
+            if seen is not states:
+                out = replace(out, e=tracking_error(s[:3], out.ref))
             ref = out.ref
             logs[j].rows.append([t, shape.phase, *s[:3], *s[3:5], *ref.p, ref.theta, ref.v, ref.w, *out.e,
                                  out.v_c, out.w_c, *taus[j], out.h, out.curve_distance, out.lyapunov,

@@ -28,20 +28,34 @@ Faults, each with a zero command (and the re-entry ramp of
   same step replaces an unusable one (``invalid_wait_s``); in realtime the
   odometry stays distrusted for ``invalid_hold_s`` after an unusable message.
 
+Latency compensation (realtime only): the controller acts on the pose
+predicted forward (:func:`core.kinematic.predict_pose`, (11) at the
+odometry's v, w) by the odometry-to-torque latency the plant measured at its
+last tick (``/<robot>/actuation_latency``; 0 until heard, e.g. behind a
+Robotino bridge, which does not publish it). Without it the Case-2 loop of
+Sec. 7.1 diverges beyond about 0.1 s of latency (``bench/latency.py``: with
+it, stable to 0.16 s). The errors in ``tracking`` stay those of the
+odometry's pose; the horizons used are in the stats file
+(``latency_compensation_s``). Lockstep has no latency and never predicts.
+
 Plain Twist output carries no stamp, so it is for realtime use (a real robot
 bridge), not lockstep.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
+from std_msgs.msg import Float64
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE, ControlOutput, FormationControllerCore
+from ..core.kinematic import predict_pose, tracking_error
 from ..ros import topics
 from ..ros.checks import odometry_problem, shape_problem
 from ..ros.convert import (StepClock, cmd_vel, leader_planar, odometry_state, robot_from_namespace, shape_sample,
@@ -52,6 +66,7 @@ from ..ros.qos import CONTROL_QOS, RECORDED_QOS
 
 ODOM, SHAPE, LEADER = "odom", "shape", "leader"
 LEADER_HOLD_S = 0.5      # default leader_hold_s (the broadcaster holds the formation's time on the same rule)
+LATENCY_HORIZON_MAX_S = 0.5   # the plant's command_max_age_s default: older commands are not applied
 
 
 class FormationController(GraphNode):
@@ -76,6 +91,10 @@ class FormationController(GraphNode):
         self.last_out: Optional[ControlOutput] = None
         self.last_q, self.last_vel = np.zeros(3), np.zeros(2)
         self.was_stale = False
+        self.horizon_s = 0.0                 # realtime: latency the plant measured at its last tick [s]
+        self.horizon_used: list[float] = []
+        if self.mode == "realtime":
+            self.create_subscription(Float64, topics.ACTUATION_LATENCY, self.on_latency, CONTROL_QOS)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, RECORDED_QOS)
         self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
@@ -87,12 +106,22 @@ class FormationController(GraphNode):
                   wait_s=float(self.get_parameter("leader_wait_s").value), reaction="ignored (stale leader)"),
         ], self.step, observe=self.observe)
 
+    def on_latency(self, msg: Float64) -> None:
+        """The plant's measured odometry-to-torque latency (realtime): the horizon the pose is predicted by,
+        within [0, LATENCY_HORIZON_MAX_S] (a command older than the plant's command_max_age_s is not applied)."""
+        if math.isfinite(msg.data):
+            self.horizon_s = min(max(float(msg.data), 0.0), LATENCY_HORIZON_MAX_S)
+
     def observe(self, name: str, msg) -> None:
         if name == SHAPE and msg.phase == PHASE_DONE:
             self.request_exit(0)
 
     def extra_stats(self) -> dict:
-        return {"rejected_inputs": dict(self.inputs.rejected)} if self.inputs.rejected else {}
+        out = {"rejected_inputs": dict(self.inputs.rejected)} if self.inputs.rejected else {}
+        if self.horizon_used:
+            h = np.asarray(self.horizon_used)
+            out["latency_compensation_s"] = {"mean": float(h.mean()), "max": float(h.max()), "steps": int(h.size)}
+        return out
 
     def step(self, view: StepView) -> Outputs:
         """Command and tracking state of one step (lockstep k·dt; realtime at the odometry's stamp)."""
@@ -110,7 +139,12 @@ class FormationController(GraphNode):
         if odom_ok and shape_ok:
             q, vel = odometry_state(view.msg(ODOM))
             leader = leader_planar(view.msg(LEADER)).extrapolated(view.age_s(LEADER)) if fresh else None
-            out = self.core.step(q, leader, shape)
+            if self.inputs.lockstep:
+                out = self.core.step(q, leader, shape)
+            else:   # act on the pose the command will meet: predicted by the latency the plant measured
+                self.horizon_used.append(self.horizon_s)
+                out = self.core.step(predict_pose(q, vel[0], vel[1], self.horizon_s, self.sc.ugv.d), leader, shape)
+                out = replace(out, e=tracking_error(q, out.ref))    # the errors reported: of the odometry's pose
             self.core.advance(self.sc.dt)
             self.last_out, self.last_q, self.last_vel = out, q, vel
         else:

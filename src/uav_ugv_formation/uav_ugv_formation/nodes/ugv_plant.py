@@ -28,6 +28,14 @@ velocity set-point for the servo (Case 1). Torques are saturated to
 ``robots.limits.tau_max`` (the motors' limit; Case 1: the servo's torques
 too, and its set-points to v_max, w_max).
 
+Latency (realtime): at every tick the plant counts how many steps old each
+applied command is (its stamp is that of the odometry it was computed from),
+publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
+next odometry (the controllers predict the pose forward by it), and writes
+p50/p95/max per robot as ``actuation_latency_s`` to its stats file;
+``run_scenario`` prints them. Without that prediction the Case-2 loop of
+Sec. 7.1 diverges beyond about 0.1 s of it (``bench/latency.py``).
+
 Divergence: if a robot's state becomes non-finite or leaves the range any
 odometry is accepted in (|x|, |y| < 1e6 m, |v|, |w| < 100), the plant logs
 one line per robot naming it, publishes nothing more and exits 6
@@ -64,17 +72,18 @@ from __future__ import annotations
 
 import json
 import time
+from collections import Counter
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Bool, String, UInt8
+from std_msgs.msg import Bool, Float64, String, UInt8
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import WheelTorques
 
-from ..core.command_gate import LATE_DUPLICATE, CommandGate
+from ..core.command_gate import LATE_DUPLICATE, CommandGate, latency_summary
 from ..core.formation import PHASE_DONE
 from ..core.limits import MAX_SPEED, saturate_command, saturate_torques
 from ..core.sim import friction_models, make_plant, velocity_loops
@@ -121,6 +130,10 @@ class UgvPlant(GraphNode):
                                 ages["command_max_age_s"], ages["command_max_future_s"])
         self.stale_robots: set[int] = set()                  # robots currently held at zero (no fresh command)
         self.diverged: list[str] = []
+        self.latency_steps: list[Counter] = [Counter() for _ in self.names]   # realtime: command age in steps
+        self.latency_pubs = ([self.create_publisher(Float64, topics.robot_topic(n, topics.ACTUATION_LATENCY),
+                                                    CONTROL_QOS, recorded=False) for n in self.names]
+                             if self.mode == "realtime" else [])
         self.received: dict[int, set[int]] = {}             # step -> robots whose command arrived
         for j, n in enumerate(self.names):
             if sc.case == 2:
@@ -264,7 +277,10 @@ class UgvPlant(GraphNode):
 
     def extra_stats(self) -> dict:
         refused = {f"{self.names[j]}: {r}": n for (j, r), n in sorted(self.gate.refused.items())}
-        return {"rejected_commands": refused, **({"diverged": self.diverged} if self.diverged else {})}
+        latency = ({"actuation_latency_s": {n: latency_summary(c, self.sc.dt) for n, c in zip(self.names,
+                                                                                        self.latency_steps)}}
+                   if self.mode == "realtime" else {})
+        return {"rejected_commands": refused, **latency, **({"diverged": self.diverged} if self.diverged else {})}
 
     def on_phase(self, msg: UInt8) -> None:
         self.phase = int(msg.data)
@@ -343,6 +359,11 @@ class UgvPlant(GraphNode):
 
     def on_realtime_tick(self) -> None:
         if not self.done:
+            now = self.clock.ns(self.k)
+            for j in np.flatnonzero(self.gate.fresh(now)):      # how old each applied command is (its odometry)
+                steps = int(round((now - int(self.gate.stamp[j])) / self.clock.dt_ns))
+                self.latency_steps[j][steps] += 1
+                self.latency_pubs[j].publish(Float64(data=steps * self.sc.dt))   # before the next odometry
             self.step_plant()
             self.k += 1
             if self.check_state():

@@ -100,8 +100,9 @@ class GraphNode(Node):
     def request_exit(self, code: int = 0) -> None:
         self.exit_code = code
 
-    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
-        """A publisher whose messages are counted per topic (for the recording check)."""
+    def create_publisher(self, msg_type, topic, qos_profile, *, recorded: bool = True, **kwargs):
+        """A publisher whose messages are counted per topic (for the recording check); ``recorded=False``:
+        a topic the recorder does not record (not counted, no wait for the recorder's match)."""
         pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         if not self._counting:      # rclpy's own publishers (parameter events) are not counted
             return pub
@@ -116,13 +117,16 @@ class GraphNode(Node):
                 self.throttled(f"refused:{name}", f"{name}: not publishing a message whose {bad} is not finite",
                                level="error")
             return bad is None
+        if not recorded:
+            self._recorder_ready.add(name)
         if bus is None:
             def counted(msg):
                 if finite(msg):
                     if name not in self._recorder_ready:
                         self._await_recorder(pub, name)
                     publish(msg)
-                    self.published[name] += 1
+                    if recorded:
+                        self.published[name] += 1
         else:                       # composed process: local subscribers by the bus, DDS for the others
             bus.add_publisher(name, msg_type)
             remote = pub.get_subscription_count
@@ -134,7 +138,8 @@ class GraphNode(Node):
                     bus.publish(name, msg)
                     if remote() > 0:
                         publish(msg)
-                    self.published[name] += 1
+                    if recorded:
+                        self.published[name] += 1
 
         pub.publish = counted  # type: ignore[method-assign]
         return pub

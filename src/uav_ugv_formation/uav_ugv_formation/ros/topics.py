@@ -18,6 +18,7 @@ TRACKING = "tracking"                     # uav_ugv_msgs/msg/TrackingState (form
 WHEEL_TORQUES = "wheel_torques"           # uav_ugv_msgs/msg/WheelTorques (torque_controller)
 WHEEL_SPEEDS = "wheel_speeds"             # sensor_msgs/msg/JointState (robotino_bridge)
 ESTOP = "estop"                           # std_msgs/msg/Bool (robotino_bridge input)
+ACTUATION_LATENCY = "actuation_latency"   # std_msgs/msg/Float64, s: how old the command applied at the last tick was (ugv_plant, realtime; not recorded)
 # robotino_bridge outputs (in the robot namespace)
 MOTOR_SPEEDS_RPM = "motor_speeds_rpm"     # sensor_msgs/msg/JointState, velocity in rpm at the motor
 CMD_VEL_SENT = "cmd_vel_sent"             # geometry_msgs/msg/TwistStamped, the twist actually sent to the robot
@@ -43,6 +44,7 @@ TYPES = {
     WHEEL_TORQUES: "uav_ugv_msgs/msg/WheelTorques",
     WHEEL_SPEEDS: "sensor_msgs/msg/JointState",
     ESTOP: "std_msgs/msg/Bool",
+    ACTUATION_LATENCY: "std_msgs/msg/Float64",
     TF: "tf2_msgs/msg/TFMessage",
     TF_STATIC: "tf2_msgs/msg/TFMessage",
     MARKERS: "visualization_msgs/msg/MarkerArray",
