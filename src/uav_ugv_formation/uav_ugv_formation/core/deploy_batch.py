@@ -31,6 +31,7 @@ import numpy as np
 
 from .deployment import gradient_scale, virtual_forces
 from .efd import EFD
+from .integrate import rk4_step
 from .projection import CurveProjector
 from .scenario import Scenario
 from .ugv import FrictionDisturbance, UGVPlant
@@ -151,11 +152,7 @@ def deploy_batch(sc: Scenario, field: Any, curve: EFD, poses: np.ndarray, fricti
         else:
             force = Md * servo * e_v
         plant.step(force @ B_inv.T, dt)
-        k1 = rhs(S)
-        k2 = rhs(S + 0.5 * dt * k1)
-        k3 = rhs(S + 0.5 * dt * k2)
-        k4 = rhs(S + dt * k3)
-        S = S + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        S = rk4_step(lambda x, c: rhs(x), S, dt)
         if progress is not None and k % 50 == 0:
             progress(k, steps)
     return BatchDeployment(t, positions, dist, sc.tolerance_m, pr.distance(S[:, 2:4]))

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .efd import EFD
+from .integrate import rk4_step
 from .ipf import IPF
 from .kinematic import Reference, heading_from_velocity
 
@@ -107,11 +108,7 @@ class DeploymentReference:
     def step(self, dt: float) -> Reference:
         """Advance particle and filter by dt; return the new reference."""
         s = np.concatenate([self.particle, self.p_r, self.p_r_dot])
-        k1 = self._rhs(s)
-        k2 = self._rhs(s + 0.5 * dt * k1)
-        k3 = self._rhs(s + 0.5 * dt * k2)
-        k4 = self._rhs(s + dt * k3)
-        s = s + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        s = rk4_step(lambda x, c: self._rhs(x), s, dt)
         self.particle, self.p_r, self.p_r_dot = s[0:2], s[2:4], s[4:6]
         ref = self.reference()
         self.theta_r = ref.theta
@@ -145,11 +142,7 @@ def integrate_particles(field, starts: np.ndarray, lambda1: float, eps: float, f
     out = np.empty((steps + 1, len(p), 2))
     out[0] = p
     for k in range(steps):
-        k1 = virtual_forces(field, p, lambda1, eps, force_max)
-        k2 = virtual_forces(field, p + 0.5 * dt * k1, lambda1, eps, force_max)
-        k3 = virtual_forces(field, p + 0.5 * dt * k2, lambda1, eps, force_max)
-        k4 = virtual_forces(field, p + dt * k3, lambda1, eps, force_max)
-        p = p + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        p = rk4_step(lambda x, c: virtual_forces(field, x, lambda1, eps, force_max), p, dt)
         out[k + 1] = p
     return out
 

@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .integrate import rk4_step
+
 
 @dataclass(frozen=True)
 class UGVParams:
@@ -151,10 +153,7 @@ class UGVPlant:
             t += h
         td = self.disturbances(np.array(times))             # τ̄_d for every stage at once
         for i in range(substeps):
-            k1 = self.derivatives(s, force, td[3 * i])
-            k2 = self.derivatives(s + 0.5 * h * k1, force, td[3 * i + 1])
-            k3 = self.derivatives(s + 0.5 * h * k2, force, td[3 * i + 1])
-            k4 = self.derivatives(s + h * k3, force, td[3 * i + 2])
-            s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            stage = td[3 * i:3 * i + 3]                     # τ̄_d at the nodes c = 0, 1/2, 1
+            s = rk4_step(lambda x, c, stage=stage: self.derivatives(x, force, stage[int(2 * c)]), s, h)
         self.state, self.t = s, self.t + dt
         return s
