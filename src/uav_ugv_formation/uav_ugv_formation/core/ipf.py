@@ -46,6 +46,33 @@ def monomial_exponents(degree: int) -> list[tuple[int, int]]:
     return [(i, n - i) for n in range(degree + 1) for i in range(n, -1, -1)]
 
 
+def exponent_arrays(exponents) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) pairs as two integer arrays (L,): the exponents of u and of v."""
+    return np.array([e[0] for e in exponents]), np.array([e[1] for e in exponents])
+
+
+def powers(u: np.ndarray, v: np.ndarray, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """u^k and v^k for k = 0..degree at N points: two (N, degree + 1) arrays (u, v dimensionless, scaled)."""
+    k = np.arange(degree + 1)[None, :]
+    return u[:, None] ** k, v[:, None] ** k
+
+
+def monomials(pu: np.ndarray, pv: np.ndarray, ei: np.ndarray, ej: np.ndarray) -> np.ndarray:
+    """The monomials m_l = u^i_l v^j_l of (5) from :func:`powers`: (N, L)."""
+    return pu[:, ei] * pv[:, ej]
+
+
+def monomial_derivatives(pu: np.ndarray, pv: np.ndarray, ei: np.ndarray,
+                         ej: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """∂m_l/∂u = i u^(i−1) v^j and ∂m_l/∂v = j u^i v^(j−1) (zero where the exponent is 0): two (N, L).
+
+    In the scaled coordinates; divide by the scale s for the world-metre derivatives.
+    """
+    du = np.where(ei > 0, ei * pu[:, np.maximum(ei - 1, 0)], 0.0) * pv[:, ej]
+    dv = pu[:, ei] * np.where(ej > 0, ej * pv[:, np.maximum(ej - 1, 0)], 0.0)
+    return du, dv
+
+
 @dataclass(frozen=True)
 class IPF:
     """H(x, y) in centred/scaled monomials; call ``value``, ``gradient``, ``distance``."""
@@ -60,8 +87,7 @@ class IPF:
     _ej: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        ei = np.array([e[0] for e in self.exponents])
-        ej = np.array([e[1] for e in self.exponents])
+        ei, ej = exponent_arrays(self.exponents)
         c = np.asarray(self.coeffs, dtype=float)
         object.__setattr__(self, "_ei", ei)
         object.__setattr__(self, "_ej", ej)
@@ -79,28 +105,19 @@ class IPF:
         uv = (p - self.center) / self.scale if p.ndim == 1 else (p - self.center[None, :]) / self.scale
         return np.atleast_1d(uv[..., 0]), np.atleast_1d(uv[..., 1])
 
-    def _powers(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        n = self.degree + 1
-        pu = u[:, None] ** np.arange(n)[None, :]
-        pv = v[:, None] ** np.arange(n)[None, :]
-        return pu, pv
-
     def value(self, xy: np.ndarray) -> np.ndarray | float:
         """H of (5) (the formation error e_Form of (16)) at one point ``xy`` (2,) or many (N, 2) [m]: float or (N,), in H's unit."""
         u, v = self._uv(xy)
-        pu, pv = self._powers(u, v)
-        h = (pu[:, self._ei] * pv[:, self._ej]) @ self.coeffs
+        pu, pv = powers(u, v, self.degree)
+        h = monomials(pu, pv, self._ei, self._ej) @ self.coeffs
         return float(h[0]) if np.ndim(xy) == 1 else h
 
     def gradient(self, xy: np.ndarray) -> np.ndarray:
         """∇H of (5) in world units (1/m times H's unit) at ``xy`` (2,) or (N, 2) [m], shape (2,) or (N, 2)."""
         u, v = self._uv(xy)
-        pu, pv = self._powers(u, v)
-        ei, ej = self._ei, self._ej
-        dpu = np.where(ei > 0, ei * pu[:, np.maximum(ei - 1, 0)], 0.0)
-        dpv = np.where(ej > 0, ej * pv[:, np.maximum(ej - 1, 0)], 0.0)
-        hx = (dpu * pv[:, ej]) @ self.coeffs / self.scale
-        hy = (pu[:, ei] * dpv) @ self.coeffs / self.scale
+        du, dv = monomial_derivatives(*powers(u, v, self.degree), self._ei, self._ej)
+        hx = du @ self.coeffs / self.scale
+        hy = dv @ self.coeffs / self.scale
         g = np.column_stack([hx, hy])
         return g[0] if np.ndim(xy) == 1 else g
 
@@ -179,15 +196,11 @@ def fit_ipf(efd: EFD, degree: int | None = None, samples: int = 400,
     if not math.isfinite(scale) or scale <= 0.0:
         raise ValueError("degenerate curve: zero size")
     exps = tuple(monomial_exponents(deg))
-    ei = np.array([e[0] for e in exps])
-    ej = np.array([e[1] for e in exps])
+    ei, ej = exponent_arrays(exps)
     uv = (pts - center) / scale
-    u, v = uv[:, 0], uv[:, 1]
-    pu = u[:, None] ** np.arange(deg + 1)[None, :]
-    pv = v[:, None] ** np.arange(deg + 1)[None, :]
-    mono = pu[:, ei] * pv[:, ej]
-    du = np.where(ei > 0, ei * pu[:, np.maximum(ei - 1, 0)], 0.0) * pv[:, ej]
-    dv = pu[:, ei] * np.where(ej > 0, ej * pv[:, np.maximum(ej - 1, 0)], 0.0)
+    pu, pv = powers(uv[:, 0], uv[:, 1], deg)
+    mono = monomials(pu, pv, ei, ej)
+    du, dv = monomial_derivatives(pu, pv, ei, ej)
     rows_n = du * normal[:, :1] + dv * normal[:, 1:]
     rows_t = du * tan[:, :1] + dv * tan[:, 1:]
     grad_rows = np.vstack([rows_n, rows_t])

@@ -40,23 +40,17 @@ import numpy as np
 
 from .certify import Workspace
 from .efd import EFD, TWO_PI
-from .ipf import IPF, monomial_exponents
+from .ipf import IPF, exponent_arrays, monomial_derivatives, monomial_exponents, monomials, powers
 from .projection import CurveProjector
 
 
 def _design(deg: int, exps: tuple[tuple[int, int], ...], center: np.ndarray, scale: float,
             p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Monomials and their x, y derivatives (world units) at points p (N, 2): three (N, L) matrices."""
-    ei = np.array([e[0] for e in exps])
-    ej = np.array([e[1] for e in exps])
-    u = (p[:, 0] - center[0]) / scale
-    v = (p[:, 1] - center[1]) / scale
-    pu = u[:, None] ** np.arange(deg + 1)[None, :]
-    pv = v[:, None] ** np.arange(deg + 1)[None, :]
-    mono = pu[:, ei] * pv[:, ej]
-    du = np.where(ei > 0, ei * pu[:, np.maximum(ei - 1, 0)], 0.0) * pv[:, ej] / scale
-    dv = pu[:, ei] * np.where(ej > 0, ej * pv[:, np.maximum(ej - 1, 0)], 0.0) / scale
-    return mono, du, dv
+    ei, ej = exponent_arrays(exps)
+    pu, pv = powers((p[:, 0] - center[0]) / scale, (p[:, 1] - center[1]) / scale, deg)
+    du, dv = monomial_derivatives(pu, pv, ei, ej)
+    return monomials(pu, pv, ei, ej), du / scale, dv / scale
 
 
 def fit_ipf_distance(efd: EFD, degree: int, workspace: Workspace, projector: CurveProjector | None = None,
