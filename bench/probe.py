@@ -31,15 +31,12 @@ import time
 
 import rclpy
 from nav_msgs.msg import Odometry
+from uav_ugv_formation.core.stamps import stamp_ns
 from uav_ugv_formation.ros.executor import LeanExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                  durability=DurabilityPolicy.VOLATILE)   # = ros/qos.py CONTROL_QOS
-
-
-def stamp_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def spin_until_signal(node, stop: dict) -> None:

@@ -24,10 +24,6 @@ from graph_util import SCRIPTS, stop, wait_for
 INJECTED = "injected"        # child_frame_id of the injector's odometry
 
 
-def stamp_s(stamp) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
-
-
 class ProbeNode:
     """A node of this test process on the run's domain, spun in a thread (subclasses add entities in setup)."""
 

@@ -20,6 +20,7 @@ import yaml
 
 from graph_util import REPO, graph_env, require_graph, run_scenario
 from uav_ugv_formation.bag.reader import open_bag
+from uav_ugv_formation.core.stamps import stamp_ns
 
 CONFIG = REPO / "config"
 ROBOTS = ("ugv1", "ugv2", "ugv3")
@@ -40,7 +41,7 @@ def _short(tmp_path):
 
 
 def _stamp(h) -> int:
-    return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec)
+    return stamp_ns(h.stamp)
 
 
 def _curve(shape, delta):

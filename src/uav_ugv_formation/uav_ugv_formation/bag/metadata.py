@@ -28,6 +28,8 @@ from typing import Any, Mapping, Optional, Sequence
 
 import yaml
 
+from ..core.stamps import split_ns
+
 VERSION = 9
 STORAGE_ID = "mcap"
 INFINITE_NS = 2**63 - 1          # RMW_DURATION_INFINITE, and rosbag2's "no message yet" starting_time
@@ -39,7 +41,8 @@ SUMMARY_FILE = "recording_summary.json"   # ours, beside metadata.yaml: the reco
 
 def _duration(ns: int) -> dict[str, int]:
     ns = INFINITE_NS if ns < 0 else int(ns)
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+    sec, nsec = split_ns(ns)
+    return {"sec": sec, "nsec": nsec}
 
 
 def qos_profile(history: str = "keep_last", depth: int = 10, reliability: str = "reliable",

@@ -37,6 +37,7 @@ import sys
 import time
 from typing import Any, Optional
 
+from ..core.stamps import split_ns
 from ..ros import topics as graph
 from .reader import Bag, BagError, BagMessage, open_bag
 
@@ -187,7 +188,8 @@ def _play_once(bag: Bag, pubs: dict[str, Any], clock_pub: Any, a: argparse.Names
             time.sleep(dt)
 
     def clock(bag_ns: int) -> None:
-        clock_pub.publish(Clock(clock=Time(sec=bag_ns // 1_000_000_000, nanosec=bag_ns % 1_000_000_000)))
+        sec, nanosec = split_ns(bag_ns)
+        clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
 
     m: BagMessage
     for m in bag.messages(pubs):

@@ -44,23 +44,14 @@ from typing import Any, Optional
 import numpy as np
 
 from ..core.efd import EFD, distance_to_curve
+from ..core.kinematic import wrap_angle
 from ..core.metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, format_table2, table2
+from ..core.rotation import quaternion_yaw
+from ..core.stamps import stamp_s
 from ..ros import topics as graph
 from .reader import Bag, BagError, custom_data, ensure_type, integrity, open_bag
 
 PHASE_DEPLOYMENT, PHASE_TVF = 1, 2
-
-
-def _t(stamp: Any) -> float:
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-
-
-def _yaw(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def _columns(rows: list[tuple], names: tuple[str, ...]) -> dict[str, np.ndarray]:
@@ -141,7 +132,7 @@ def load(bag: Bag) -> RunData:
         if kind == "tracking":
             # curve_distance: true distance; older bags (no ipf_distance) held the IPF estimate there
             new = hasattr(d, "ipf_distance")
-            rows[(kind, r)].append((_t(d.header.stamp), d.phase, d.e_x, d.e_y, d.e_theta, d.h_value,
+            rows[(kind, r)].append((stamp_s(d.header.stamp), d.phase, d.e_x, d.e_y, d.e_theta, d.h_value,
                                     d.curve_distance if new else math.nan,
                                     d.pose.x, d.pose.y, d.pose.theta, d.reference_pose.x, d.reference_pose.y,
                                     d.reference_pose.theta, d.reference_v, d.reference_w, d.v_c, d.w_c,
@@ -151,18 +142,18 @@ def load(bag: Bag) -> RunData:
                                           or getattr(d, "reentry_scale", 1.0) < 1.0)))
         elif kind == "odom":
             p, tw = d.pose.pose, d.twist.twist
-            rows[(kind, r)].append((_t(d.header.stamp), p.position.x, p.position.y, _yaw(p.orientation),
+            rows[(kind, r)].append((stamp_s(d.header.stamp), p.position.x, p.position.y, quaternion_yaw(p.orientation),
                                     tw.linear.x, tw.angular.z))
         elif kind == "torques":
-            rows[(kind, r)].append((_t(d.header.stamp), d.tau_right, d.tau_left))
+            rows[(kind, r)].append((stamp_s(d.header.stamp), d.tau_right, d.tau_left))
         elif kind == "leader":
             p, e, ref = d.pose.position, d.euler, d.reference_position
-            rows[(kind, r)].append((_t(d.header.stamp), p.x, p.y, p.z, e.x, e.y, e.z, ref.x, ref.y, ref.z,
+            rows[(kind, r)].append((stamp_s(d.header.stamp), p.x, p.y, p.z, e.x, e.y, e.z, ref.x, ref.y, ref.z,
                                     d.reference_yaw, d.u_z, d.u_phi, d.u_theta, d.u_psi))
         else:
             base = EFD(0.0, 0.0, np.asarray(d.a, float), np.asarray(d.b, float), np.asarray(d.c, float),
                        np.asarray(d.d, float))
-            shapes.append(Shape(_t(d.header.stamp), int(d.phase), float(d.task_time),
+            shapes.append(Shape(stamp_s(d.header.stamp), int(d.phase), float(d.task_time),
                                 base.rotated(float(d.psi)).translated(float(d.a0), float(d.c0))))
     run = RunData(robots)
     for (kind, r), rr in rows.items():
@@ -238,7 +229,7 @@ def metrics(run: RunData, bag: Bag, tolerance_m: float = 0.05) -> dict[str, Any]
     if run.leader is not None:
         L = run.leader
         eh = np.hypot(L["x_r"] - L["x"], L["y_r"] - L["y"])
-        ez, ey = L["z_r"] - L["z"], _wrap(L["psi_r"] - L["psi"])
+        ez, ey = L["z_r"] - L["z"], wrap_angle(L["psi_r"] - L["psi"])
         tvf = L["t"] >= t_sw if t_sw is not None else np.zeros_like(L["t"], bool)
         out["leader"] = {span: {"horizontal_m": _stats(eh[m]), "altitude_m": _stats(ez[m]), "yaw_rad": _stats(ey[m]),
                                 "samples": int(m.sum())}
@@ -362,7 +353,7 @@ def write_figures(run: RunData, rep: dict[str, Any], out: Path) -> list[str]:
         for k, lab in (("x", "x_d - x"), ("y", "y_d - y"), ("z", "z_d - z")):
             axes[0].plot(L["t"], L[k + "_r"] - L[k], label=lab)
         axes[0].set_ylabel("m")
-        axes[1].plot(L["t"], _wrap(L["psi_r"] - L["psi"]), label="psi_d - psi")
+        axes[1].plot(L["t"], wrap_angle(L["psi_r"] - L["psi"]), label="psi_d - psi")
         axes[1].set_ylabel("rad")
         for k in ("u_z", "u_phi", "u_theta", "u_psi"):
             axes[2].plot(L["t"], L[k], label=k)

@@ -32,7 +32,9 @@ from pathlib import Path
 from typing import Any, Iterable, Optional
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
+from ..core.stamps import stamp_s
 from .reader import Bag, BagError, open_bag
 
 LAYOUT_NAME = "formation.json"
@@ -62,21 +64,11 @@ def resolve(msg: Any, fields: list[str]) -> Any:
     return msg
 
 
-def stamp_s(header: Any) -> float:
-    return int(header.stamp.sec) + int(header.stamp.nanosec) * 1e-9
-
-
 # ----------------------------------------------------------------------------- transforms
-def quat_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w)."""
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def transform_matrix(translation: Any, rotation: Any) -> np.ndarray:
+    """Homogeneous (4, 4) of a geometry_msgs Transform's translation [m] and unit quaternion."""
     m = np.eye(4)
-    m[:3, :3] = quat_matrix(rotation.x, rotation.y, rotation.z, rotation.w)
+    m[:3, :3] = Rotation.from_quat([rotation.x, rotation.y, rotation.z, rotation.w]).as_matrix()
     m[:3, 3] = (translation.x, translation.y, translation.z)
     return m
 
@@ -91,7 +83,7 @@ class TfTree:
     def add(self, tf: Any, static: bool) -> None:
         child = tf.child_frame_id
         self.edges.setdefault(child, []).append(
-            (stamp_s(tf.header), tf.header.frame_id, transform_matrix(tf.transform.translation, tf.transform.rotation)))
+            (stamp_s(tf.header.stamp), tf.header.frame_id, transform_matrix(tf.transform.translation, tf.transform.rotation)))
         if static:
             self.static.add(child)
 
@@ -202,7 +194,7 @@ class BagData:
                     tree.add(tf, raw.topic == "/tf_static")
             if raw.topic in series:
                 hdr = getattr(msg, "header", None)
-                series[raw.topic].append((stamp_s(hdr) if hdr is not None else math.nan, log, msg))
+                series[raw.topic].append((stamp_s(hdr.stamp) if hdr is not None else math.nan, log, msg))
         tree.finish()
         return cls(bag, series, tree, end)
 
@@ -218,7 +210,7 @@ class BagData:
         return np.array(t), np.array(v)
 
     def scene(self, topics: list[str], fixed: str, t: float) -> Scene:
-        arrays = sorted(((stamp_s(a.markers[0].header) if a.markers else log, a)
+        arrays = sorted(((stamp_s(a.markers[0].header.stamp) if a.markers else log, a)
                          for topic in topics for _, log, a in self.series[topic]), key=lambda x: x[0])
         prims = [p for m in markers_at(arrays, t).values() if (p := place(m, self.tree, fixed, t)) is not None]
         frames = {f: m for f in self.tree.edges if (m := self.tree.lookup(fixed, f, t)) is not None}
@@ -261,7 +253,7 @@ def _draw_3d(ax: Any, scene: Scene, box: tuple[float, float, float, float]) -> N
         elif p.kind == 9:                          # TEXT_VIEW_FACING
             c = p.points[0]
             ax.text(c[0], c[1], c[2], p.text, color="white", fontsize=7, ha="center")
-    for f, m in scene.frames.items():              # frame axes, as the 3-D panel draws them (those in view)
+    for m in scene.frames.values():              # frame axes, as the 3-D panel draws them (those in view)
         o = m[:3, 3]
         if not (box[0] <= o[0] <= box[1] and box[2] <= o[1] <= box[3]):
             continue

@@ -21,15 +21,16 @@ The report of such a bag equals the simulator's own metrics (tests check 1e-9).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
 
+from ..core.rotation import euler_quaternion
 from ..core.scenario import Scenario, load_scenario
 from ..core.sim import PHASE_DEPLOYMENT, PHASE_TVF, RobotLog, SimulationResult, simulate
+from ..core.stamps import ns_of_s, split_ns
 from ..ros import topics as graph
 from . import typestore as ts
 from .writer import BagWriter
@@ -39,17 +40,13 @@ FRAME = "map"
 
 def stamp(t: float) -> dict[str, int]:
     """builtin_interfaces/Time of t seconds (rounded to the nanosecond)."""
-    ns = int(round(t * 1e9))
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+    sec, nanosec = split_ns(ns_of_s(t))
+    return {"sec": sec, "nanosec": nanosec}
 
 
 def quaternion(roll: float, pitch: float, yaw: float) -> dict[str, float]:
-    """Z-Y-X Euler angles -> quaternion dict."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return {"w": cr * cp * cy + sr * sp * sy, "x": sr * cp * cy - cr * sp * sy,
-            "y": cr * sp * cy + sr * cp * sy, "z": cr * cp * sy - sr * sp * cy}
+    """Z-Y-X Euler angles [rad] -> quaternion dict."""
+    return dict(zip("xyzw", euler_quaternion(roll, pitch, yaw)))
 
 
 def _shape_msg(sc: Scenario, res: SimulationResult, k: int, phase: int) -> dict[str, Any]:
@@ -139,7 +136,7 @@ def write_bag(sc: Scenario, res: SimulationResult, out: Path) -> BagWriter:
     for topic, typ in graph.graph_topics(list(sc.robot_names), viz=False).items():   # no 3-D view topics
         bag.add_topic(topic, typ)
     for k in range(len(res.t)):
-        t_ns = int(round(float(res.t[k]) * 1e9))
+        t_ns = ns_of_s(float(res.t[k]))
         for topic, typ, values in step_messages(sc, res, k):
             bag.write(topic, t_ns, ts.serialize(typ, values))
     bag.close()

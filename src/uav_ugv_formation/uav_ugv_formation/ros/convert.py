@@ -7,7 +7,6 @@ without accumulating floating-point time.
 from __future__ import annotations
 
 import array
-import math
 from typing import Optional, Sequence
 
 import numpy as np
@@ -19,16 +18,16 @@ from uav_ugv_msgs.msg import FormationShape, IpfTerm, LeaderState as LeaderState
 from ..core.field import FieldDescriptor
 from ..core.formation import ControlOutput, ShapeSample
 from ..core.quadrotor import LeaderState
+from ..core.rotation import euler_quaternion, quaternion_yaw, yaw_quaternion
+from ..core.stamps import split_ns, stamp_ns
 from ..core.tvf import LeaderPlanar
 
 
 # ----------------------------------------------------------------------------- time
 def time_msg(ns: int) -> Time:
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
-def stamp_ns(stamp: Time) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    """builtin_interfaces/Time of ``ns`` nanoseconds."""
+    sec, nanosec = split_ns(ns)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 class StepClock:
@@ -49,25 +48,6 @@ class StepClock:
 
     def t(self, k: int) -> float:
         return k * self.dt
-
-
-# ----------------------------------------------------------------------------- quaternions
-def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation about z."""
-    return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
-
-
-def quaternion_yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
-def euler_quaternion(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of Z-Y-X Euler angles (roll φ, pitch θ, yaw ψ)."""
-    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
-    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
-    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
 # ----------------------------------------------------------------------------- odometry

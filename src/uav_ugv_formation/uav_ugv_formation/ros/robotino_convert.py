@@ -30,9 +30,9 @@ from geometry_msgs.msg import TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import BatteryState, LaserScan
 
+from ..core.rotation import yaw_quaternion
 from ..core.se2 import Pose2
 from ..drivers.robotino_rest import IR_RANGE_M, N_DISTANCE_SENSORS, OdometryReading, PowerReading
-from .convert import yaw_quaternion
 
 
 def _diag6(values: Sequence[float]) -> list[float]:

@@ -29,6 +29,7 @@ from rclpy.serialization import deserialize_message
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Bool, UInt8
 
+from ..core.stamps import join_ns
 from ..ros import topics
 from ..ros.executor import LeanExecutor
 from ..ros.qos import ESTOP_QOS, PHASE_QOS
@@ -47,7 +48,7 @@ def stamp_of(data: bytes) -> int:
     """Header stamp [ns] of a raw CDR message whose first field is a builtin_interfaces/Time."""
     endian = "<" if data[1] & 1 else ">"      # encapsulation: CDR_LE = 0x0001, CDR_BE = 0x0000
     sec, nsec = struct.unpack_from(endian + "iI", data, 4)
-    return sec * 1_000_000_000 + nsec
+    return join_ns(sec, nsec)
 
 
 class SupervisorNode:
