@@ -651,77 +651,100 @@ class Timings:
         self.ns.setdefault(key, []).append(time.perf_counter_ns() - t0)
         return r
 
+    def add(self, key: str, ns: int) -> None:
+        self.ns.setdefault(key, []).append(ns)
+
     def median_us(self, key: str) -> float:
         v = self.ns.get(key)
         return statistics.median(v) / 1e3 if v else float("nan")
 
 
-def instrumented_run(sc, conversions: bool) -> Timings:
-    """The batch simulator's loop (core/sim.py simulate) with every core call timed; optionally
-    the message conversions a node does per step, on the same data."""
-    from uav_ugv_formation.core.formation import PHASE_DEPLOYMENT, PHASE_DONE
-    from uav_ugv_formation.core.sim import leader_planar, next_task_time, sim_parts, step_time
-    tm = Timings()
-    if conversions:
-        from nav_msgs.msg import Odometry
-        from rclpy.serialization import deserialize_message, serialize_message
-        from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
-        from uav_ugv_formation.ros import convert as cv
-        clock = cv.StepClock(sc.dt)
-    dt = sc.dt
-    parts = sim_parts(sc)                  # built as simulate() builds them
-    leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
-                                                      parts.controllers)
-    if conversions:                        # prebuilt once, as the shape broadcaster node does
-        ipf_terms = cv.ipf_term_msgs(broadcaster.ipf.terms())
-    for k in range(parts.max_steps):
-        t = step_time(k, dt)
-        ls = leader.state
-        lp = leader_planar(ls)
-        states = plant.state
-        shape = tm.call("broadcaster.step", broadcaster.step, t, [s[:2] for s in states], lp.p, lp.psi)
-        if shape.phase == PHASE_DONE:
-            break
-        ph = "deploy" if shape.phase == PHASE_DEPLOYMENT else "tvf"
-        tm.ns.setdefault(f"broadcaster.step [{ph}]", []).append(tm.ns["broadcaster.step"][-1])
-        if conversions:
-            stamp = clock.stamp(k)
-            smsg = tm.call("convert.shape_msg", cv.shape_msg, stamp, "map", shape, ipf_terms, broadcaster.ipf.degree,
-                           broadcaster.ipf.max_curve_distance, sc.robot_names)
-            data = tm.call("serialize FormationShape", serialize_message, smsg)
-            tm.call("deserialize FormationShape", deserialize_message, data, FormationShape)
-            tm.call("convert.shape_sample", cv.shape_sample, smsg)
-            lmsg = tm.call("convert.leader_msg", cv.leader_msg, stamp, "map", ls)
-            ldata = tm.call("serialize LeaderState", serialize_message, lmsg)
-            tm.call("deserialize LeaderState", deserialize_message, ldata, LeaderStateMsg)
-            tm.call("convert.leader_planar", cv.leader_planar, lmsg)
-            tm.ns.setdefault("bytes FormationShape", []).append(len(data) * 1000)
-            tm.ns.setdefault("bytes LeaderState", []).append(len(ldata) * 1000)
-        taus = np.zeros((sc.n_robots, 2))
-        for j, ctrl in enumerate(controllers):
-            s = states[j]
+def _phase_tag(phase: int) -> str:
+    from uav_ugv_formation.core.formation import PHASE_DEPLOYMENT
+    return "deploy" if phase == PHASE_DEPLOYMENT else "tvf"
+
+
+def _time_parts(parts, tm: Timings, n: int) -> None:
+    """Replace the step calls of ``parts`` (core.sim.SimParts) by timed ones (instance attributes), keys as printed."""
+    def timed(obj, name: str, key: Callable[..., str]) -> None:
+        fn = getattr(obj, name)
+
+        def wrapper(*args):
             t0 = time.perf_counter_ns()
-            out = ctrl.step(s[:3], lp, shape)
-            ctrl.advance(dt)
-            tm.ns.setdefault(f"FormationControllerCore.step+advance [{ph}]", []).append(time.perf_counter_ns() - t0)
-            taus[j] = tm.call("RobustTorqueController.torques", loops[j].torques, np.array([out.v_c, out.w_c]),
-                              s[3:5], dt)
-            if conversions and j == 0:
-                omsg = tm.call("convert.odometry", cv.odometry, stamp, sc.robot_names[j], s, sc.ugv.d)
-                odata = tm.call("serialize Odometry", serialize_message, omsg)
-                tm.call("deserialize Odometry", deserialize_message, odata, Odometry)
-                q, vel = tm.call("convert.odometry_state", cv.odometry_state, omsg)
-                tmsg = tm.call("convert.tracking_msg", cv.tracking_msg, stamp, "map", sc.robot_names[j], shape.phase,
-                               q, vel, out)
-                tdata = tm.call("serialize TrackingState", serialize_message, tmsg)
-                tm.call("deserialize TrackingState", deserialize_message, tdata, TrackingState)
-                tm.call("convert.cmd_vel", cv.cmd_vel, stamp, "ugv1/base_link", out.v_c, out.w_c)
-                tm.call("convert.wheel_torques_msg", cv.wheel_torques_msg, stamp, "ugv1/base_link", taus[j],
-                        np.zeros(2))
-                tm.ns.setdefault("bytes Odometry", []).append(len(odata) * 1000)
-                tm.ns.setdefault("bytes TrackingState", []).append(len(tdata) * 1000)
-        tm.call(f"UGVPlant.step (N = {sc.n_robots})", plant.step, taus, dt)
-        tm.call("leader.step", leader.step, next_task_time(shape, dt))
+            r = fn(*args)
+            tm.add(key(r, *args), time.perf_counter_ns() - t0)
+            return r
+        setattr(obj, name, wrapper)
+
+    timed(parts.broadcaster, "step", lambda r, *a: f"broadcaster.step [{_phase_tag(r.phase)}]")
+    timed(parts.plant, "step", lambda r, *a: f"UGVPlant.step (N = {n})")
+    timed(parts.leader, "step", lambda r, *a: "leader.step")
+    for loop in parts.loops:
+        timed(loop, "torques", lambda r, *a: "RobustTorqueController.torques")
+    for ctrl in parts.controllers:             # step and advance, summed per step (as a node calls them)
+        step, advance, pending = ctrl.step, ctrl.advance, {}
+
+        def ctrl_step(q, lp, shape, step=step, pending=pending):
+            t0 = time.perf_counter_ns()
+            out = step(q, lp, shape)
+            pending["ns"], pending["tag"] = time.perf_counter_ns() - t0, _phase_tag(shape.phase)
+            return out
+
+        def ctrl_advance(dt, advance=advance, pending=pending):
+            t0 = time.perf_counter_ns()
+            advance(dt)
+            tm.add(f"FormationControllerCore.step+advance [{pending['tag']}]",
+                   pending["ns"] + time.perf_counter_ns() - t0)
+        ctrl.step, ctrl.advance = ctrl_step, ctrl_advance
+
+
+def _conversions_hook(sc, broadcaster, tm: Timings) -> Callable:
+    """An on_step hook of core.sim.simulate timing the message conversions a node does per step, on its data."""
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message, serialize_message
+    from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
+    from uav_ugv_formation.ros import convert as cv
+    clock = cv.StepClock(sc.dt)
+    ipf_terms = cv.ipf_term_msgs(broadcaster.ipf.terms())   # prebuilt once, as the shape broadcaster node does
+
+    def on_step(v) -> None:
+        stamp = clock.stamp(v.k)
+        smsg = tm.call("convert.shape_msg", cv.shape_msg, stamp, "map", v.shape, ipf_terms, broadcaster.ipf.degree,
+                       broadcaster.ipf.max_curve_distance, sc.robot_names)
+        data = tm.call("serialize FormationShape", serialize_message, smsg)
+        tm.call("deserialize FormationShape", deserialize_message, data, FormationShape)
+        tm.call("convert.shape_sample", cv.shape_sample, smsg)
+        lmsg = tm.call("convert.leader_msg", cv.leader_msg, stamp, "map", v.leader)
+        ldata = tm.call("serialize LeaderState", serialize_message, lmsg)
+        tm.call("deserialize LeaderState", deserialize_message, ldata, LeaderStateMsg)
+        tm.call("convert.leader_planar", cv.leader_planar, lmsg)
+        tm.add("bytes FormationShape", len(data) * 1000)
+        tm.add("bytes LeaderState", len(ldata) * 1000)
+        out, s = v.outputs[0], v.states[0]
+        omsg = tm.call("convert.odometry", cv.odometry, stamp, sc.robot_names[0], s, sc.ugv.d)
+        odata = tm.call("serialize Odometry", serialize_message, omsg)
+        tm.call("deserialize Odometry", deserialize_message, odata, Odometry)
+        q, vel = tm.call("convert.odometry_state", cv.odometry_state, omsg)
+        tmsg = tm.call("convert.tracking_msg", cv.tracking_msg, stamp, "map", sc.robot_names[0], v.shape.phase,
+                       q, vel, out)
+        tdata = tm.call("serialize TrackingState", serialize_message, tmsg)
+        tm.call("deserialize TrackingState", deserialize_message, tdata, TrackingState)
+        tm.call("convert.cmd_vel", cv.cmd_vel, stamp, "ugv1/base_link", out.v_c, out.w_c)
+        tm.call("convert.wheel_torques_msg", cv.wheel_torques_msg, stamp, "ugv1/base_link", v.taus[0], np.zeros(2))
+        tm.add("bytes Odometry", len(odata) * 1000)
+        tm.add("bytes TrackingState", len(tdata) * 1000)
+    return on_step
+
+
+def instrumented_run(sc, conversions: bool) -> Timings:
+    """core.sim.simulate with every core call timed (its parts wrapped); optionally the message
+    conversions a node does per step, on the same data (its on_step hook)."""
+    from uav_ugv_formation.core.sim import sim_parts, simulate
+    tm = Timings()
+    parts = sim_parts(sc)
+    hook = _conversions_hook(sc, parts.broadcaster, tm) if conversions else None
+    _time_parts(parts, tm, sc.n_robots)
+    simulate(sc, parts=parts, on_step=hook)
     return tm
 
 

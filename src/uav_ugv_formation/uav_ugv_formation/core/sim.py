@@ -37,8 +37,8 @@ import numpy as np
 from .bounds import divergence
 from .efd import EFD
 from .field import FieldChoice
-from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
-                        ShapeBroadcasterCore, ShapeSample)
+from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, ControlOutput, DeploymentOutcome,
+                        FormationControllerCore, ShapeBroadcasterCore, ShapeSample)
 from .ipf import IPF
 from .metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, TABLE2_ROWS, table2
 from .quadrotor import LeaderState, leader_from_config
@@ -152,7 +152,7 @@ def make_plant(sc: Scenario, models: list[FrictionDisturbance]) -> UGVPlant:
 
 @dataclass
 class SimParts:
-    """What a batch run steps, built once per run (``simulate`` and bench/perf.py's timed copy of it)."""
+    """What a batch run steps, built once per run (by :func:`sim_parts`, or given to :func:`simulate`)."""
 
     leader: Any
     broadcaster: ShapeBroadcasterCore
@@ -182,16 +182,36 @@ def next_task_time(shape: ShapeSample, dt: float) -> float:
     return shape.task_time + dt if shape.phase != PHASE_DEPLOYMENT else 0.0
 
 
-def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None) -> SimulationResult:
+@dataclass(frozen=True)
+class StepView:
+    """One step of :func:`simulate` as its ``on_step`` hook sees it, before the plant and leader advance."""
+
+    k: int
+    t: float                          # t_k [s]
+    leader: LeaderState               # L_k
+    planar: LeaderPlanar              # L_k in the plane
+    states: np.ndarray                # (N, 5) plant states q_k, (x, y, θ, v, w)
+    shape: ShapeSample                # S_k
+    outputs: list[ControlOutput]      # each controller's output at step k
+    taus: np.ndarray                  # (N, 2) wheel torques applied over [t_k, t_k + dt) [N m]
+
+
+def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None,
+             parts: Optional[SimParts] = None, on_step: Optional[Callable[[StepView], None]] = None) -> SimulationResult:
     """Run Task 1 then Task 2 of scenario ``sc``; return logs and metrics.
 
     Per step k: leader state L_k; shape S_k from the robots' positions and L_k;
     each controller's command from (q_k, L_k, S_k); the velocity loop; then the
     plant, the leader (tracking Task-2 time S_k.task_time + dt) and the
     deployment references advance by dt.
+
+    ``parts``: the objects to step (default :func:`sim_parts` of ``sc``; bench/perf.py passes
+    them with their calls timed); ``on_step``: called once per step with its :class:`StepView`
+    after the commands and before the plant advances (bench/perf.py times the nodes' message
+    conversions on it). Neither changes the run.
     """
     dt = sc.dt
-    parts = sim_parts(sc)
+    parts = sim_parts(sc) if parts is None else parts
     leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
                                                       parts.controllers)
     logs = [RobotLog() for _ in sc.robot_names]
@@ -206,9 +226,11 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
         if shape.phase == PHASE_DONE:
             break
         taus = np.zeros((sc.n_robots, 2))
+        outputs = []
         for j, ctrl in enumerate(controllers):
             s = states[j]
             out = ctrl.step(s[:3], lp, shape)
+            outputs.append(out)
             taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), s[3:5], dt)
             ref = out.ref
             logs[j].rows.append([t, shape.phase, *s[:3], *s[3:5], *ref.p, ref.theta, ref.v, ref.w, *out.e,
@@ -216,6 +238,8 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
                                  out.lyap_definite, out.lyap_residual, out.ipf_distance])
             ctrl.advance(dt)
         leader_rows.append([t, *ls.position, *ls.euler, *ls.reference_position, ls.reference_psi, ls.inputs[0]])
+        if on_step is not None:
+            on_step(StepView(k, t, ls, lp, states, shape, outputs, taus))
         plant.step(taus, dt)
         bad = ~np.isfinite(plant.state).all(axis=1)
         if bad.any():
