@@ -9,7 +9,6 @@ reindex and repair in test_bag_recovery.py.
 import array
 import importlib
 import json
-import math
 import os
 import random
 import subprocess

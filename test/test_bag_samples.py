@@ -1,8 +1,6 @@
 """The recorded sample runs shipped in bags/: the report from each bag alone gives the run's figures."""
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 

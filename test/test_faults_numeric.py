@@ -390,7 +390,7 @@ def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):
     # +-20) and its error grows past tvf.max_error_m; the run must then say so (exit 6 naming the robot)
     if rc == ExitStatus.DIVERGED:
         assert "Task-2 error" in out and "exceeds tvf.max_error_m" in out and _summary(tmp_path)["diverged"], out
-        print(f"\nNaN odometry, realtime: the run diverged (known realtime defect), told as exit 6")
+        print("\nNaN odometry, realtime: the run diverged (known realtime defect), told as exit 6")
         return
     assert rc == 0, out[-3000:]
     row = _summary(tmp_path)["tvf"]["ugv1"]
@@ -479,7 +479,7 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     s = _summary(tmp_path)
     if diverged:
         assert s["tvf"]["held_s"] > 0.0 and s["diverged"], s.get("diverged")
-        print(f"\nleader paused 3 s, realtime: the run diverged after the return (known defect), told as exit 6")
+        print("\nleader paused 3 s, realtime: the run diverged after the return (known defect), told as exit 6")
         return
     assert s["tvf"]["held_s"] > 0.0 and s["diverged"] is None
     assert all(s["tvf"][n]["held_samples"] > 0 for n in sc.robot_names)

@@ -140,7 +140,7 @@ def assert_clean_stop(run: Run, rc: int, status: int, node: str, words: tuple[st
             assert f"estop: {r} braked to zero velocity" in log, log[-2000:]
     # no process left
     for pid in run.pids():
-        assert wait_for(lambda: not group_alive(pid), 30), (pid, processes_matching(str(run.out)))
+        assert wait_for(lambda pid=pid: not group_alive(pid), 30), (pid, processes_matching(str(run.out)))
     assert wait_for(lambda: not processes_matching(str(run.out)), 30), processes_matching(str(run.out))
     # the bag is readable (complete, or truncated and still read)
     from uav_ugv_formation.bag.reader import open_bag

@@ -60,7 +60,7 @@ def _judge(run: Run, rc: int, fault_wall: float, status: int, node: str, words: 
     assert v["faults"][0]["node"] == node and v["estop"] is not None, v
     # no process left
     for pid in run.pids():
-        assert wait_for(lambda: not group_alive(pid), 30), (pid, processes_matching(str(run.out)))
+        assert wait_for(lambda pid=pid: not group_alive(pid), 30), (pid, processes_matching(str(run.out)))
     assert wait_for(lambda: not processes_matching(str(run.out)), 30), processes_matching(str(run.out))
     # the bag is readable and holds the estop of every robot
     from uav_ugv_formation.bag.reader import open_bag
@@ -115,8 +115,8 @@ def test_hung_bridge_is_named_by_its_silent_odometry(tmp_path):
 
 def test_emulated_robots_killed_fail_the_run_naming_them(tmp_path):
     run, rc, fault_wall, _ = _faulted_run(tmp_path, "robotino_emulator", signal.SIGKILL)
-    v = _judge(run, rc, fault_wall, 4, "robotino_emulator", ("exited during the run", "SIGKILL"),
-               "emulated robots killed")
+    _judge(run, rc, fault_wall, 4, "robotino_emulator", ("exited during the run", "SIGKILL"),
+           "emulated robots killed")
     assert not (run.out / "emulator_stats.json").exists()        # killed: it wrote nothing
     for r in ROBOTS:                                             # every bridge latched zero and then exited
         log = (run.out / "logs" / f"{r}_robotino_bridge.log").read_text()

@@ -16,9 +16,8 @@ import re
 import signal
 import subprocess
 import threading
-import time
+from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 

@@ -13,7 +13,6 @@ import random
 import subprocess
 import sys
 import textwrap
-import time
 
 import pytest
 

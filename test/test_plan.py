@@ -197,7 +197,7 @@ def _stopped_in_order(tmp_path, roles: list[str]) -> tuple[list[str], list[Proc]
     for p in procs:
         p.start(dict(os.environ))
     for p in procs:
-        assert wait_for(lambda: "ready" in p.log.read_text(), 60)
+        assert wait_for(lambda p=p: "ready" in p.log.read_text(), 60)
     assert stop_in_order(procs, signal.SIGINT, 30.0, 30.0) == []
     return order.read_text().split(), procs
 

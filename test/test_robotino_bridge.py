@@ -228,7 +228,7 @@ def test_node_eq53_hand_cases_and_saturation(ros_env):
         probe.cmd = (v, w)
         assert probe.spin_until(_last_wheels_close(probe, expected, 1e-9), 15.0), (v, w, probe.wheels[-1][1])
         np.testing.assert_allclose(wheel_speeds_to_body(_vel(probe.wheels[-1][1]), GEOM), (v, 0.0, w), atol=1e-12)
-        assert probe.spin_until(lambda: bool(probe.rpm) and np.allclose(
+        assert probe.spin_until(lambda expected=expected: bool(probe.rpm) and np.allclose(
             _vel(probe.rpm[-1][1]), np.array(expected) * RPM_PER_RAD_S, atol=1e-7), 5.0)
     # (2, 2): every bound exceeded; the 3000 rpm motor bound binds (10 605 rpm asked), w/v = 1 kept
     probe.cmd = (2.0, 2.0)
@@ -376,7 +376,7 @@ def test_rest_bodies_resend_rate_latency_and_idle_courtesy(ros_env, emulator):
     for k in range(10):
         v = round(0.05 + 0.02 * k, 3)
         probe.cmd, probe._next_pub = (v, 0.5), 0.0
-        assert probe.spin_until(lambda: bool(_posts_with(emu, [v, 0.0, 0.5])), 10.0), bridge.log()
+        assert probe.spin_until(lambda v=v: bool(_posts_with(emu, [v, 0.0, 0.5])), 10.0), bridge.log()
         latencies.append(_posts_with(emu, [v, 0.0, 0.5])[0].t - probe.first_pub_time[(v, 0.5, 0.0)])
         probe.spin(0.15)
     probe.cmd = (0.3, 0.5)
@@ -485,7 +485,7 @@ def test_rest_stale_and_future_stamps_never_move_the_robot(ros_env, emulator):
         probe.stamp_offset_s = offset                 # -1e12 s: clamped to stamp 0
         base = int(probe.diag_values().get(key, 0))
         probe.cmd = (v, 0.3)
-        assert probe.spin_until(lambda: int(probe.diag_values().get(key, 0)) >= base + 20, 30.0), bridge.log()
+        assert probe.spin_until(lambda key=key, base=base: int(probe.diag_values().get(key, 0)) >= base + 20, 30.0), bridge.log()
         assert not _posts_with(emu, [v, 0.0, 0.3])
     assert not any(r.body != [0.0, 0.0, 0.0] for r in emu.omnidrive_requests(t0))
     assert probe.spin_until(lambda: "cmd_vel refused (stale" in bridge.log()

@@ -39,7 +39,7 @@ def wrapped_nodes() -> list[str]:
 
 def assert_nothing_left(run: Run) -> None:
     for pid in run.pids():
-        assert wait_for(lambda: not group_alive(pid), 30), pid
+        assert wait_for(lambda pid=pid: not group_alive(pid), 30), pid
     assert wait_for(lambda: not processes_matching(str(run.out)), 30), processes_matching(str(run.out))
 
 

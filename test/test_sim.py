@@ -21,7 +21,7 @@ def results():
 
 
 def test_deployment_ends_with_every_robot_on_the_curve(results):
-    for case, res in results.items():
+    for res in results.values():
         sc = res.scenario
         assert res.switched_by == "tolerance"
         assert 0 < res.switch_time_s < sc.time_limit_s

@@ -37,7 +37,6 @@ the Sec. 7.1 robot with the defaults.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 

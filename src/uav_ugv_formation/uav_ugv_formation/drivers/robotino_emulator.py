@@ -257,7 +257,7 @@ class RobotinoEmulator:
             conns = list(self._conns)
             self._conns.clear()
         for c in conns:
-            for op in (lambda: c.shutdown(socket.SHUT_RDWR), c.close):
+            for op in (lambda c=c: c.shutdown(socket.SHUT_RDWR), c.close):
                 try:
                     op()
                 except OSError:
