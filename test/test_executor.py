@@ -201,3 +201,60 @@ def test_coroutine_awaiting_a_future_is_refused_not_spun_on(ctx):
         for _ in range(100):
             ex.spin_once(timeout_sec=0.05)
     node.destroy_node()
+
+
+def test_written_against_the_pinned_rclpy_and_its_private_api_is_there():
+    """ros/executor.py uses private rclpy API (its module docstring lists it): it was checked against
+    ``RCLPY_VERSION`` (rclpy's package.xml). On an rclpy upgrade this fails: re-check that list (and run
+    this file and ``bench/perf.py --parts rtf``), then move ``RCLPY_VERSION`` and the README's version."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    from ament_index_python.packages import get_package_share_directory
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from rclpy.subscription import Subscription
+
+    from uav_ugv_formation.ros.executor import RCLPY_VERSION
+    installed = ET.parse(Path(get_package_share_directory("rclpy")) / "package.xml").getroot().findtext("version")
+    assert installed == RCLPY_VERSION, f"rclpy {installed}, LeanExecutor checked against {RCLPY_VERSION}"
+    ws = _rclpy.WaitSet
+    for name in ("clear_entities", "add_subscription", "add_timer", "add_service", "add_client",
+                 "add_guard_condition", "wait", "get_ready_entities"):
+        assert hasattr(ws, name), name
+    probe = Subscription.__new__(Subscription)      # the callback setter decides _callback_type
+    probe.callback = lambda msg: None
+    assert probe._callback_type is Subscription.CallbackType.MessageOnly
+    probe.callback = lambda msg, info: None
+    assert probe._callback_type is Subscription.CallbackType.WithMessageInfo
+    README = Path(__file__).resolve().parents[1] / "README.md"
+    assert f"rclpy {RCLPY_VERSION}" in README.read_text(), "the README names the rclpy version LeanExecutor is pinned to"
+
+
+def test_an_executor_subclass_waking_on_the_base_guard_and_spinning_futures(ctx):
+    """Public surface: nodes belong to it (node.executor), wake() ends a blocking wait at once (the base class's
+    guard is in its wait set), spin_until_future_complete is the base class's over spin_once."""
+    from rclpy.executors import Executor
+    from rclpy.task import Future
+    node = rclpy.create_node("lean_pub", context=ctx)
+    ex = LeanExecutor(context=ctx)
+    assert isinstance(ex, Executor)
+    ex.add_node(node)
+    assert node.executor is ex and ex.get_nodes() == [node]
+    returned = threading.Event()
+
+    def block():
+        ex.spin_once(timeout_sec=None)          # no entity is ready: only wake() can end this wait
+        returned.set()
+    t = threading.Thread(target=block, daemon=True)
+    t.start()
+    ex.wake()
+    assert returned.wait(30.0), "wake() did not end a blocking spin_once"
+    t.join(30.0)
+    done = Future()
+    node.create_timer(0.01, lambda: done.set_result(7) if not done.done() else None)
+    ex.spin_until_future_complete(done, timeout_sec=30.0)
+    assert done.result() == 7
+    ex.remove_node(node)
+    assert ex.get_nodes() == []
+    node.destroy_node()
+    ex.shutdown()

@@ -28,15 +28,12 @@ at shutdown (the robot's own 500 ms timeout then stops it).
 """
 from __future__ import annotations
 
-import gc
 import math
-import signal
 import sys
 import threading
 import time
 from typing import Any, Optional
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -44,7 +41,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import BatteryState, JointState, LaserScan
 from std_msgs.msg import Bool
 
@@ -56,7 +52,7 @@ from ..drivers.robotino_rest import OdometryReading, PowerReading, RestError, Ro
 from ..ros import robotino_convert as rc
 from ..ros import topics
 from ..ros.convert import stamp_ns
-from ..ros.executor import LeanExecutor
+from ..ros.node_base import run_many
 from ..ros.recorder_gate import GatedPublisher, RecorderGate, write_published
 from ..ros.robotino_params import DEFAULTS, bridge_config
 
@@ -67,6 +63,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 
 
 class RobotinoBridge(Node):
+    exit_code: Optional[int] = None       # runs until stopped; set by on_shutdown (ros.node_base.run_many)
+
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
         for name, value in DEFAULTS.items():
@@ -276,6 +274,10 @@ class RobotinoBridge(Node):
         self._diag_level = arr.status[0].level
         self.pub_diag.publish(arr)
 
+    def on_shutdown(self) -> None:
+        """Zero to the robot (:meth:`shutdown_zero`): exit 0 when it was acknowledged, else 4."""
+        self.exit_code = ExitStatus.SUCCESS if self.shutdown_zero() else ExitStatus.NODE_FAILURE
+
     def shutdown_zero(self, deadline_s: float = 0.5) -> bool:
         """Publish zero, send zero through the backend within ``deadline_s``, stop the REST loops."""
         with self._lock:
@@ -302,30 +304,8 @@ class RobotinoBridge(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = RobotinoBridge()
-    except Exception as exc:  # noqa: BLE001 - bad parameter values or types: one line, status 2
-        print(f"[{NODE_NAME}] bad parameter: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return ExitStatus.BAD_INPUT
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    executor = LeanExecutor()
-    executor.add_node(node)
-    gc.collect()
-    gc.freeze()                         # start-up objects out of the cyclic GC (no full-collection stalls)
-    ok = True
-    try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        ok = node.shutdown_zero()
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return ExitStatus.SUCCESS if ok else ExitStatus.NODE_FAILURE
+    """Spin the bridge until SIGINT/SIGTERM (``ros.node_base.run_many``); bad parameter values or types: one line, 2."""
+    return run_many([RobotinoBridge], args, bad_parameter=(Exception,))
 
 
 if __name__ == "__main__":

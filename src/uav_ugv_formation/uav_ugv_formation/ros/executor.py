@@ -22,6 +22,31 @@ locking; a coroutine callback runs to its end at once (one that awaits a
 future is refused with a RuntimeError naming it, rather than spun on). Entities created or destroyed
 inside a callback take effect at the next wake-up. Not thread-safe: spin it
 from one thread, destroy its nodes only after spinning.
+
+It is an ``rclpy.executors.Executor`` subclass: nodes are added, removed and listed
+through the base class (``node.executor`` is this executor, so a node's new
+entities and the context's shutdown wake a blocking wait through the base
+class's guard condition, which is in the wait set), ``spin()`` and
+``spin_until_future_complete()`` are the base class's, over :meth:`spin_once`.
+Tasks of ``create_task`` are not run (nothing in the graph makes them).
+
+Private rclpy API, where it pays, against rclpy 7.1.5 (Jazzy; the ros-rclpy 7.1.6 wheel; README, and
+``RCLPY_VERSION`` below, which test/test_executor.py pins):
+
+* ``_rclpy.WaitSet`` (rclpy's C extension): the one wait set kept across waits
+  (rclpy has no public wait-set API; its own executors use the same class). This
+  is the win: ``bench/perf.py --parts rtf``, N = 3, composed, lockstep.
+* ``Subscription._callback_type``: whether the callback takes the message info
+  (rclpy decides it from the callback's signature when the subscription is made;
+  its own executor reads the same attribute).
+
+On an rclpy upgrade re-check: ``WaitSet``'s constructor (entity counts, context),
+``add_*``, ``wait``, ``get_ready_entities``, ``clear_entities``; the handles'
+``take_message``, ``call_timer``/``is_timer_ready``, ``service_take_request``,
+``take_response``; ``Subscription.CallbackType``/``_callback_type``; ``Waitable``
+``add_to_wait_set``/``is_ready``/``take_data``/``execute``; the base class's
+``add_node``/``remove_node``/``get_nodes``/``_guard``; then run test_executor.py
+and bench/perf.py --parts rtf.
 """
 from __future__ import annotations
 
@@ -31,12 +56,14 @@ from typing import Any, Callable, Optional
 
 import rclpy
 from rclpy.exceptions import InvalidHandle
+from rclpy.executors import Executor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from .intra import IntraProcessBus
 
+RCLPY_VERSION = "7.1.5"     # rclpy's package.xml version the private API above was checked against (wheel ros-rclpy 7.1.6)
 
 _IS_COROUTINE: dict[Callable, bool] = {}   # keyed by the callback itself (an id could be reused)
 
@@ -71,37 +98,44 @@ def _ready(ws, kind: str, entities: list) -> list:
     return [e for e in entities if e.handle.pointer in ready]
 
 
-class LeanExecutor:
+class LeanExecutor(Executor):
     """Single-threaded executor that serves every ready entity per wait (see module doc)."""
 
     def __init__(self, context: Optional[rclpy.context.Context] = None, events_period_s: float = 0.25,
                  intra: Optional[IntraProcessBus] = None) -> None:
-        self._context = context or rclpy.get_default_context()
+        super().__init__(context=context)
         self._intra = intra
-        self._nodes: list[Node] = []
+        self._order: list[Node] = []               # the base class keeps a set: serve nodes in the order added
         self._wait_sets: dict[tuple, Any] = {}     # by entity counts: with and without events
         self._events_period = events_period_s
         self._events_next = 0.0
 
     # ------------------------------------------------------------------ nodes
     def add_node(self, node: Node) -> bool:
-        if node in self._nodes:
+        if not super().add_node(node):
             return False
-        self._nodes.append(node)
+        self._order.append(node)
         return True
 
     def remove_node(self, node: Node) -> None:
-        if node in self._nodes:
-            self._nodes.remove(node)
+        super().remove_node(node)
+        if node in self._order:
+            self._order.remove(node)
 
     def get_nodes(self) -> list[Node]:
-        return list(self._nodes)
+        return list(self._order)
 
     # ------------------------------------------------------------------ spinning
+    def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
+        """One :meth:`spin_once` (the base class's ``spin_until_future_complete`` loops on it)."""
+        self.spin_once(getattr(timeout_sec, "timeout", timeout_sec))
+
     def spin_once(self, timeout_sec: Optional[float] = None) -> int:
         """Wait up to timeout_sec (None: forever) and serve everything ready; return callbacks run."""
         subs, timers, services, clients, guards, waitables = [], [], [], [], [], []
-        for node in self._nodes:
+        if self._guard is not None:
+            guards.append(self._guard)            # wake(): new entities, context shutdown
+        for node in self._order:
             subs += node.subscriptions
             timers += node.timers
             services += node.services

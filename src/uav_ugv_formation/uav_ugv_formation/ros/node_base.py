@@ -40,12 +40,13 @@ import signal
 import sys
 import time
 from collections import Counter
-from typing import Callable, Optional
+from typing import Any, Callable, Optional, Protocol
 
 import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 
 from ..core.errors import ScenarioError
 from ..core.scenario import Scenario, load_scenario
@@ -55,6 +56,24 @@ from .checks import nonfinite_field
 from .executor import LeanExecutor
 from .inputs import ThrottledLog
 from .recorder_gate import write_published
+
+
+class CountingPublisher(Publisher):
+    """An rclpy Publisher whose ``publish`` passes through ``gate`` once it is set (:meth:`GraphNode.create_publisher`:
+    non-finite refusal, the recorder wait, the intra-process bus, the count). Made through ``create_publisher``'s
+    public ``publisher_class`` argument; :meth:`send` is rclpy's own publish, past the gate."""
+
+    gate: Optional[Callable[[Any], None]] = None
+
+    def publish(self, msg) -> None:
+        gate = self.gate
+        if gate is None:
+            super().publish(msg)
+        else:
+            gate(msg)
+
+    def send(self, msg) -> None:
+        super().publish(msg)
 
 
 class GraphNode(Node):
@@ -102,11 +121,11 @@ class GraphNode(Node):
 
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
         """A publisher whose messages are counted per topic (for the recording check)."""
-        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         if not self._counting:      # rclpy's own publishers (parameter events) are not counted
-            return pub
+            return super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        pub = super().create_publisher(msg_type, topic, qos_profile, publisher_class=CountingPublisher, **kwargs)
         name = pub.topic_name
-        publish = pub.publish
+        publish = pub.send
         bus = intra.active()
 
         def finite(msg) -> bool:
@@ -136,7 +155,7 @@ class GraphNode(Node):
                         publish(msg)
                     self.published[name] += 1
 
-        pub.publish = counted  # type: ignore[method-assign]
+        pub.gate = counted
         return pub
 
     def _await_recorder(self, pub, topic: str) -> None:
@@ -214,14 +233,32 @@ def run(factory: Callable[[], GraphNode], argv: Optional[list[str]] = None) -> i
     return run_many([factory], argv)
 
 
-def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]] = None) -> int:
-    """Several nodes in one process with one executor (composition), messages between
-    them intra-process (:mod:`ros.intra`).
+class SpunNode(Protocol):
+    """What :func:`run_many` spins: an rclpy Node with an exit code it sets when done (None: running) and
+    ``on_shutdown()``, called once when it leaves the executor (it may set its final exit code there)."""
 
-    Spins until every node has asked to exit, or SIGINT/SIGTERM; the exit code
-    is the most severe of the nodes' codes (:func:`core.status.most_severe`:
-    a composed process whose plant diverged (6) and whose other node failed (4)
-    exits 4). A bad scenario or parameter in any node: exit 2.
+    exit_code: Optional[int]
+
+    def on_shutdown(self) -> None: ...
+
+    def destroy_node(self) -> None: ...
+
+
+def _prog() -> str:
+    return sys.argv[0].rsplit('/', 1)[-1]
+
+
+def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] = None,
+             bad_parameter: tuple[type[BaseException], ...] = ()) -> int:
+    """Several nodes in one process with one executor (composition), messages between
+    them intra-process (:mod:`ros.intra`); one node is ``run``, the Robotino bridge the same.
+
+    Spins until every node has asked to exit, or SIGINT/SIGTERM; then every node still in the executor
+    gets ``on_shutdown()`` (also when spinning failed: the bridge sends zero to its robot there). The exit
+    code is the most severe of the nodes' codes (:func:`core.status.most_severe`: a composed process whose
+    plant diverged (6) and whose other node failed (4) exits 4). A bad scenario or parameter in any node
+    (``ScenarioError``, ``ValueError``, or one of ``bad_parameter`` raised while building it): one line,
+    exit 2.
     """
     rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {"sig": None}
@@ -231,8 +268,8 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    nodes: list[GraphNode] = []
-    code = 0
+    nodes: list[SpunNode] = []
+    executor: Optional[LeanExecutor] = None
     bus = intra.activate() if len(factories) > 1 else None
     try:
         try:
@@ -240,10 +277,13 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
                 nodes.append(factory())
         except ScenarioError as exc:
             kind = "bad parameter" if exc.key in _PARAMETERS else "bad scenario"
-            print(f"{sys.argv[0].rsplit('/', 1)[-1]}: {kind}: {exc}", file=sys.stderr)
+            print(f"{_prog()}: {kind}: {exc}", file=sys.stderr)
+            return 2
+        except bad_parameter as exc:        # a node's own parameter errors (the Robotino bridge: any)
+            print(f"{_prog()}: bad parameter: {exc}", file=sys.stderr)
             return 2
         except ValueError as exc:           # e.g. ros.intra: one topic published with two types
-            print(f"{sys.argv[0].rsplit('/', 1)[-1]}: {exc}", file=sys.stderr)
+            print(f"{_prog()}: {exc}", file=sys.stderr)
             return 2
         finally:
             intra.deactivate()
@@ -251,7 +291,7 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
             try:
                 routes = bus.resolve()
             except ValueError as exc:       # one topic, two types (a remap gone wrong): name it, exit 2
-                print(f"{sys.argv[0].rsplit('/', 1)[-1]}: {exc}", file=sys.stderr)
+                print(f"{_prog()}: {exc}", file=sys.stderr)
                 return 2
             nodes[0].get_logger().info(f"{len(nodes)} nodes in one process: {routes['intra']} subscriptions "
                                        f"intra-process, {routes['dds']} over DDS")
@@ -271,15 +311,15 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
                     executor.remove_node(node)
                     if bus is not None:
                         bus.remove_node(node)
-        code = int(most_severe(n.exit_code or 0 for n in nodes))    # core/status.py's order, not the largest
-        for node in executor.get_nodes():
-            node.on_shutdown()
-            executor.remove_node(node)
     except ExternalShutdownException:
         pass
     finally:
+        if executor is not None:
+            for node in executor.get_nodes():
+                node.on_shutdown()
+                executor.remove_node(node)
+            executor.shutdown()
         for node in nodes:
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+        rclpy.try_shutdown()
+    return int(most_severe(n.exit_code or 0 for n in nodes))    # core/status.py's order, not the largest
