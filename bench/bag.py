@@ -52,6 +52,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import psutil
+
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "uav_ugv_formation"))
 
@@ -60,14 +62,9 @@ from uav_ugv_formation.bag.reader import count_messages, open_bag  # noqa: E402
 
 def _pid_with_arg(arg: str) -> int | None:
     """Pid of the one live process whose command line contains ``arg`` (a path unique to this run)."""
-    for pid in os.listdir("/proc"):
-        if pid.isdigit():
-            try:
-                cmd = (Path("/proc") / pid / "cmdline").read_bytes().split(b"\0")
-            except OSError:
-                continue
-            if arg.encode() in cmd:
-                return int(pid)
+    for p in psutil.process_iter(["cmdline"]):
+        if arg in (p.info["cmdline"] or []):
+            return p.pid
     return None
 
 
