@@ -204,7 +204,8 @@ def test_report_counts_fewer_is_a_loss_more_only_with_allowed_publishers(tmp_pat
     """published (stats) against recorded (the MCAP): fewer in the bag is exit 5; more is exit 5 too (an
     unknown publisher) unless ``--allow-publisher`` named one, then the extras are printed, not a fault."""
     from uav_ugv_formation.bag.writer import BagWriter
-    from uav_ugv_formation.cli.run_scenario import Outcome, report_counts
+    from uav_ugv_formation.supervisor.results import report_counts
+    from uav_ugv_formation.supervisor.run import Outcome
     from uav_ugv_formation.ros.recorder_gate import write_published
 
     bag = BagWriter(tmp_path / "b")
@@ -228,7 +229,7 @@ def test_report_counts_fewer_is_a_loss_more_only_with_allowed_publishers(tmp_pat
 def test_a_diverged_plant_names_its_robots_to_the_supervisor(tmp_path):
     """The plant's stats file (write_published with its extra stats) carries one line per diverged robot;
     the supervisor reads them back as the reasons of its exit 6, and a stats file without them adds none."""
-    from uav_ugv_formation.cli.run_scenario import diverged_nodes, published_counts
+    from uav_ugv_formation.supervisor.results import diverged_nodes, published_counts
     from uav_ugv_formation.ros.recorder_gate import write_published
 
     line = "ugv1: the simulation diverged at t = 3.94 s: state (x, y, theta, v, w) = (1, 2, 0, 100.2, 0)"

@@ -45,7 +45,7 @@ from .procs import Proc
 from .watch import Watched
 
 if TYPE_CHECKING:
-    from ..cli.run_scenario import Options
+    from .options import Options
 
 
 @dataclass

@@ -1,0 +1,150 @@
+"""run_scenario.sh's options: parsing and checks (one line and exit 2 on a bad one; cli/run_scenario.py)."""
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+
+PROG = "run_scenario.sh"
+
+
+class UsageError(Exception):
+    """A bad command-line argument: one line, exit 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, not argparse's usage block
+        raise UsageError(message)
+
+
+def _positive(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} takes a number of seconds, got {text!r}") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"{name} must be a positive number of seconds, got {text!r}")
+        return v
+    return parse
+
+
+@dataclass
+class Options:
+    config: Path
+    case: Optional[int] = None
+    out: Optional[Path] = None
+    mode: str = "lockstep"
+    compose: str = "auto"
+    record: bool = True
+    quiet: bool = False
+    stall_s: float = 4.0
+    silence_s: float = 6.0
+    startup_s: float = 120.0
+    exit_s: float = 30.0
+    kill_after_s: float = 5.0
+    robots: str = "sim"
+    hosts: str = ""
+    base_port: int = 0
+    sid_file: str = ""
+    viz: str = "all"               # all | tf | none (formation_visualizer's output; none: not started)
+    foxglove: bool = False
+    foxglove_host: str = "127.0.0.1"
+    foxglove_port: int = 8765
+    allow_publishers: tuple[str, ...] = ()       # --allow-publisher: nodes whose extra publishers are no fault
+    endpoints: list[tuple[str, int]] = field(default_factory=list)    # with --robots: (host, port) per robot
+
+
+def parse_args(argv: Sequence[str]) -> Options:
+    """The command line, checked at once; UsageError (one line naming the option) on bad input."""
+    ap = _Parser(prog=PROG, add_help=False)
+    ap.add_argument("config")
+    ap.add_argument("--case", choices=("1", "2"))
+    ap.add_argument("--out")
+    ap.add_argument("--mode", choices=("lockstep", "realtime"))     # default: lockstep; realtime with --robots
+    ap.add_argument("--compose", choices=("auto", "none", "robot", "all"), default="auto")
+    ap.add_argument("--no-record", action="store_true")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--robots", choices=("sim", "rest-emulator", "rest"), default="sim")
+    ap.add_argument("--hosts", default="")
+    ap.add_argument("--base-port", type=_port, default=0)
+    ap.add_argument("--sid-file", default="")
+    ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
+    ap.add_argument("--viz", choices=("all", "tf", "none"))     # default: all; none with --robots
+    ap.add_argument("--foxglove", action="store_true")
+    ap.add_argument("--foxglove-host", default=None)
+    ap.add_argument("--foxglove-port", type=_any_port, default=None)
+    for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
+                         ("--kill-after-s", 5.0)):
+        ap.add_argument(opt, type=_positive(opt), default=default)
+    a = ap.parse_args(list(argv))
+    config = Path(a.config)
+    if not config.is_file():
+        raise UsageError(f"CONFIG: no such scenario file {a.config!r}")
+    _check_robot_options(a)
+    if a.robots != "sim" and a.viz not in (None, "none"):
+        raise UsageError(f"--viz {a.viz}: the 3-D view runs with the simulated plant only (--robots sim); "
+                         f"the Robotino bridges publish their own /tf and /diagnostics")
+    viz = a.viz or ("all" if a.robots == "sim" else "none")
+    for opt, value in (("--foxglove-host", a.foxglove_host), ("--foxglove-port", a.foxglove_port)):
+        if value is not None and not a.foxglove:
+            raise UsageError(f"{opt}: only with --foxglove")
+    if a.foxglove_host is not None and not a.foxglove_host.strip():
+        raise UsageError("--foxglove-host: empty host")
+    mode = a.mode or ("lockstep" if a.robots == "sim" else "realtime")
+    return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
+                   a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
+                   a.kill_after_s, a.robots, a.hosts, a.base_port,
+                   str(Path(a.sid_file).resolve()) if a.sid_file else "", viz, a.foxglove,
+                   a.foxglove_host or "127.0.0.1", 8765 if a.foxglove_port is None else a.foxglove_port,
+                   allow_publishers=tuple(a.allow_publisher))
+
+
+def _node_name(text: str) -> str:
+    if not text.startswith("/") or text.endswith("/") or " " in text:
+        raise argparse.ArgumentTypeError(f"--allow-publisher takes a fully qualified node name such as "
+                                         f"/fault_probe, got {text!r}")
+    return text
+
+
+def _port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--base-port takes a port number, got {text!r}") from None
+    if not 1024 <= v <= 65535 - 64:
+        raise argparse.ArgumentTypeError(f"--base-port must be in 1024..65471, got {text!r}")
+    return v
+
+
+def _any_port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--foxglove-port takes a port number 0-65535, got {text!r}") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"--foxglove-port takes a port number 0-65535, got {text!r}")
+    return v
+
+
+def _check_robot_options(a: argparse.Namespace) -> None:
+    """Options that only make sense with (or without) --robots; UsageError naming the option."""
+    if a.robots == "sim":
+        for opt, value in (("--hosts", a.hosts), ("--base-port", a.base_port), ("--sid-file", a.sid_file)):
+            if value:
+                raise UsageError(f"{opt}: only with --robots rest-emulator|rest")
+        return
+    if a.mode == "lockstep":
+        raise UsageError("--mode lockstep: robots run in real time (no simulated plant steps them); "
+                         "leave --mode out or give --mode realtime")
+    if a.robots == "rest" and not a.hosts:
+        raise UsageError("--hosts: --robots rest needs one HOST[:PORT] per robot")
+    if a.robots == "rest-emulator" and a.hosts:
+        raise UsageError("--hosts: only with --robots rest (the emulated robots listen on 127.0.0.1)")
+    if a.robots == "rest" and a.base_port:
+        raise UsageError("--base-port: only with --robots rest-emulator (give real robots' ports in --hosts)")
+    if a.sid_file and not Path(a.sid_file).is_file():
+        raise UsageError(f"--sid-file: no such file {a.sid_file!r}")

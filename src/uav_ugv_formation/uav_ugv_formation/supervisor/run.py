@@ -1,0 +1,296 @@
+"""The supervised run of cli/run_scenario.py: start, watch, estop, stop in order; its outcome and exit status."""
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+from ..core.status import ExitStatus, most_severe, summary_verdict
+from ..ros.recorder_gate import write_published
+from .plan import Plan
+from .procs import Proc, describe_exit, node_status, pids_running_node, stop_in_order
+from .watch import Fault, ProgressWatch, run_time
+from .results import _last_line, _processes, diverged_nodes, print_summary, report_counts
+
+from .options import Options
+
+PROG = "run_scenario.sh"
+PHASE_DONE = 3
+EARLY_EXIT_GRACE_S = 3.0     # a status-0 exit is a fault when the end is not seen this much later
+ESTOP_ACK_S = 1.0            # wait for the estop acknowledgements at most this long
+ZERO_WAIT_S = 2.0            # ... and for zero-velocity odometry of every robot at most this long
+ZERO_WAIT_ROBOTS_S = 5.0     # ... on Robotinos (from 0.68 m/s: the robot's 500 ms motor timeout, or its 1.7 s ramp)
+DUPES_EVERY_S = 0.5
+
+
+# ----------------------------------------------------------------------------- the run
+@dataclass
+class Outcome:
+    statuses: list[ExitStatus] = field(default_factory=list)
+    reasons: list[str] = field(default_factory=list)
+    faults: list[dict] = field(default_factory=list)
+    killed: list[str] = field(default_factory=list)
+    estop: Optional[dict] = None
+    interrupted: bool = False
+    done: bool = False
+
+    def stopping_faults(self) -> list[dict]:
+        """The faults that stopped the run (not the live view's exit)."""
+        return [f for f in self.faults if f.get("stopped_run", True)]
+
+    def add(self, status: ExitStatus, reason: str) -> None:
+        self.statuses.append(status)
+        self.reasons.append(reason)
+
+
+class Supervisor:
+    """Starts the plan, watches it, decides, stops it (see the module docstring)."""
+
+    def __init__(self, opts: Options, sc: Any, out: Path, plan: Plan) -> None:
+        from ..ros import topics
+        from ..supervisor.progress import Progress
+        from ..supervisor.rosio import SupervisorNode
+
+        self.opts, self.sc, self.out, self.plan = opts, sc, out, plan
+        self.graph_procs = [p for p in plan.procs if p.role == "graph"]     # they exit by themselves at the end
+        self.services = [p for p in plan.procs if p.role in ("bridge", "robots")]    # they run until stopped
+        self.views = [p for p in plan.procs if p.role == "view"]     # the live view: nothing waits for it
+        self.recorder = next((p for p in plan.procs if p.role == "recorder"), None)
+        self.outcome = Outcome()
+        self.signal: Optional[int] = None
+        self.watch = ProgressWatch(plan.watched, sc.dt, opts.mode, opts.stall_s, opts.silence_s, opts.startup_s,
+                                   started_wall=time.monotonic(), relative_stamps=plan.bridges)
+        types = {w.topic: (topics.TYPES.get(w.topic) or topics.TYPES[w.topic.rsplit("/", 1)[1]]) for w in plan.watched}
+        self.ros = SupervisorNode(list(sc.robot_names), plan.watched, self.watch.record, types)
+        self.progress = Progress(enabled=not opts.quiet)
+        self.done_wall: Optional[float] = None
+        self.early_exits: dict[str, float] = {}
+        self.allowed_seen: set[tuple[str, str]] = set()      # (topic, node) of --allow-publisher, reported once
+        self.views_down: set[str] = set()
+
+    def say(self, text: str, err: bool = False) -> None:
+        self.progress.end_line()
+        print(text, file=sys.stderr if err else sys.stdout, flush=True)
+
+    # ------------------------------------------------------------------ start
+    def start(self) -> None:
+        env = dict(os.environ)
+        for p in self.plan.procs:
+            p.start(env)
+            if not self.opts.quiet:
+                extra = f" -> {self.plan.bag}" if p.role == "recorder" else ""
+                self.say(f"[run] {p.label}{extra} (pid {p.pid})")
+        if not self.opts.quiet:
+            where = ("; robots: " + ", ".join(f"{r} -> {h}:{port}" for r, (h, port) in
+                                              zip(self.sc.robot_names, self.opts.endpoints))) if self.plan.bridges else ""
+            view = f"; live view on {self.plan.view}" if self.plan.view else ""
+            self.say(f"[run] {len(self.graph_procs) + len(self.services) + len(self.views)} processes{where}{view}; "
+                     f"logs in {self.out / 'logs'}")
+
+    # ------------------------------------------------------------------ watch
+    def fault(self, f: Fault, stops_run: bool = True) -> None:
+        self.outcome.add(f.status, f.line())
+        self.outcome.faults.append({"node": f.node, "why": f.why, "status": int(f.status),
+                                    "detected_unix_s": time.time(), "run_time_s": run_time(self.watch),
+                                    "stopped_run": stops_run})
+        self.say(f"[run] FAULT at t = {run_time(self.watch):.2f} s: {f.line()}"
+                 + ("" if stops_run else " (the run goes on)"), err=True)
+
+    def _check_views(self) -> None:
+        """The live view exited during the run: a node failure (4) that does not stop the run."""
+        for p in self.views:
+            if p.label in self.views_down or p.poll() is None:
+                continue
+            self.views_down.add(p.label)
+            last = _last_line(p.log)
+            self.fault(Fault(self._who(p), f"exited during the run ({describe_exit(p.returncode)})"
+                             + (f": {last}" if last else ""), ExitStatus.NODE_FAILURE), stops_run=False)
+
+    def _who(self, p: Proc) -> str:
+        if not p.nodes:
+            return p.label
+        return p.nodes[0] if len(p.nodes) == 1 else f"{p.label} [{', '.join(p.nodes)}]"
+
+    def _check_procs(self, now: float) -> Optional[Fault]:
+        for p in self.plan.procs:
+            rc = p.poll()
+            if rc is None or p.role == "view":     # the view: _check_views
+                continue
+            if p.role == "recorder":
+                return Fault("/recorder", f"the recorder exited during the run ({describe_exit(rc)})",
+                             ExitStatus.RECORDING_INCOMPLETE)
+            if rc != 0 or p.role != "graph":     # a bridge or the robots: never by themselves
+                st = node_status(rc)
+                return Fault(self._who(p), f"exited during the run ({describe_exit(rc)})",
+                             st if st != ExitStatus.SUCCESS else ExitStatus.NODE_FAILURE)
+            if self.watch.done:
+                continue
+            first = self.early_exits.setdefault(p.label, now)
+            if now - first > EARLY_EXIT_GRACE_S:
+                return Fault(self._who(p), "exited (status 0) before the end of the run")
+        return None
+
+    def _check_dupes(self) -> Optional[Fault]:
+        from ..supervisor.dupes import allowed_publishers, duplicate_nodes, extra_publishers
+
+        writers = self.plan.writers
+        nodes, pubs = self.ros.graph(list(writers))
+        allowed = self.opts.allow_publishers
+        for topic, names in allowed_publishers(pubs, list(writers), allowed).items():
+            for n in names:
+                if (topic, n) not in self.allowed_seen:
+                    self.allowed_seen.add((topic, n))
+                    self.say(f"[run] {n} also publishes on {topic} (--allow-publisher): not a fault", err=True)
+        found = [(name, f"{n} nodes named {name} ({self._pids(name)})") for name, n in duplicate_nodes(nodes).items()]
+        for topic, names in extra_publishers(pubs, list(writers), allowed).items():
+            shown = [n if "_UNKNOWN_" not in n else "(a node not yet named)" for n in names]
+            found.append((writers[topic], f"{len(names)} publishers on {topic}: {', '.join(shown)} "
+                                          f"({self._pids(writers[topic])})"))
+        if not found:
+            return None
+        return Fault(found[0][0], "duplicate in the graph: " + "; ".join(line for _, line in found))
+
+    def _pids(self, name: str) -> str:
+        ours = [p for p in self.plan.procs if name in p.nodes]
+        own_pids = [m for p in self.plan.procs for m in p.members()] + [p.pid for p in self.plan.procs]
+        parts = [f"ours: {p.label} pid {','.join(map(str, p.members() or [p.pid]))}" for p in ours]
+        others = pids_running_node(name, exclude=own_pids)
+        parts.append("other: " + (f"pid {','.join(map(str, others))}" if others else "pid unknown (not started by this run)"))
+        return "; ".join(parts)
+
+    def loop(self) -> None:
+        next_watch = next_dupes = 0.0
+        while True:
+            self.ros.spin_once(0.05)
+            now = time.monotonic()
+            if self.signal is not None:
+                self.outcome.interrupted = True
+                self.say(f"[run] interrupted ({signal.Signals(self.signal).name}): stopping the graph", err=True)
+                return
+            if self.ros.phase == PHASE_DONE and not self.watch.done:
+                self.watch.done, self.done_wall = True, now
+                if not self.opts.quiet:
+                    self.say(f"[run] end of the run at t = {run_time(self.watch):.2f} s: waiting for the nodes to exit")
+            f = self._check_procs(now)
+            if not self.watch.done:
+                self._check_views()
+            if f is None and now >= next_watch:
+                next_watch = now + 0.1
+                f = self.watch.check(now)
+            if f is None and now >= next_dupes:
+                next_dupes = now + DUPES_EVERY_S
+                f = self._check_dupes()
+            if f is not None:
+                self.fault(f)
+                return
+            if self.watch.done:
+                if all(p.poll() is not None and not p.members() for p in self.graph_procs):
+                    self.outcome.done = True
+                    return
+                if now - (self.done_wall or now) > self.opts.exit_s:
+                    left = [self._who(p) for p in self.graph_procs if p.alive()]
+                    self.fault(Fault(left[0], f"did not exit within {self.opts.exit_s:g} s of the end of the run"
+                                     + (f" (also: {', '.join(left[1:])})" if left[1:] else "")))
+                    self.outcome.done = True
+                    return
+            if self.watch.first_step_wall is not None and not self.watch.done:
+                t = run_time(self.watch)
+                wall = now - self.watch.first_step_wall
+                self.progress.update(t, self.ros.phase, t / wall if wall > 0.5 else None)
+
+    # ------------------------------------------------------------------ stop
+    def estop(self) -> None:
+        from ..ros import topics
+
+        sent = time.time()
+        reached = self.ros.estop(ESTOP_ACK_S)
+        robots = list(self.sc.robot_names)
+        if self.plan.bridges and self.plan.bag is not None:      # /<r>/estop is recorded: count what we sent
+            write_published(str(self.out / "stats"), "/" + self.ros.node.get_name(),
+                            {topics.robot_topic(r, topics.ESTOP): 1 for r in robots})
+        # the robots whose odometry source (plant, bridge) still runs
+        live = [r for r in robots if any(self.plan.writers[topics.robot_topic(r, topics.ODOM)] in p.nodes
+                                         and p.poll() is None for p in self.plan.procs)]
+        end = time.monotonic() + (ZERO_WAIT_ROBOTS_S if self.plan.bridges else ZERO_WAIT_S)
+        while time.monotonic() < end and not set(live) <= self.ros.zero_seen:
+            self.ros.spin_once(0.05)
+        zero = [r for r in robots if r in self.ros.zero_seen]
+        self.outcome.estop = {"sent_unix_s": sent, "subscribers": reached, "zero_velocity_seen": zero}
+        self.say(f"[run] estop: zero commanded to {', '.join(robots)} ({reached} subscribers); "
+                 f"odometry at zero velocity from: {', '.join(zero) or 'none'}", err=True)
+
+    def stop(self) -> None:
+        """The graph, then the bridges (zero to the robots), the emulated robots, the recorder."""
+        killed = stop_in_order(self.plan.procs, signal.SIGINT, self.opts.kill_after_s, max(30.0, self.opts.kill_after_s))
+        self.outcome.killed = [p.label for p in killed]
+        faulted = {f["node"] for f in self.outcome.faults}
+        for p in self.services:       # stopped by us: a bridge's 4 is zero not acknowledged by its robot
+            if self._who(p) in faulted or p.returncode in (0, None):
+                continue
+            if p.label in self.outcome.killed:
+                why = f"did not stop within {self.opts.kill_after_s:g} s of SIGINT (SIGKILLed)"
+            else:
+                why = f"exited with {describe_exit(p.returncode)} when stopped" + (
+                    " (zero not acknowledged by its robot; its own 500 ms timeout stops it)"
+                    if p.role == "bridge" and p.returncode == ExitStatus.NODE_FAILURE else "")
+            status = node_status(p.returncode)
+            self.outcome.add(status if status != ExitStatus.SUCCESS else ExitStatus.NODE_FAILURE,
+                             f"{self._who(p)}: {why}")
+        if killed:
+            self.say(f"[run] killed (SIGKILL, did not stop within the limit): {', '.join(p.label for p in killed)}",
+                     err=True)
+
+    def close(self) -> None:
+        self.ros.close()
+
+
+def finish(sup: Supervisor) -> int:
+    o, out, plan = sup.outcome, sup.out, sup.plan
+    if sup.signal is not None and not o.interrupted:      # a Ctrl-C during the stop counts too
+        o.interrupted = True
+        print(f"[run] interrupted ({signal.Signals(sup.signal).name}) while stopping", file=sys.stderr, flush=True)
+    faulted = bool(o.stopping_faults()) or o.interrupted
+    if plan.bag is not None:
+        report_counts(out, plan.bag, o, faulted, extra_allowed=bool(sup.opts.allow_publishers))
+    for line in diverged_nodes(out / "stats"):        # the plant named each robot whose state diverged
+        o.add(ExitStatus.DIVERGED, f"diverged: {line}")
+    if plan.summary.is_file() and (o.done or o.interrupted):
+        s = json.loads(plan.summary.read_text())
+        status, lines = summary_verdict(s)
+        print_summary(s)
+        for line in lines:
+            o.add(status, line) if status != ExitStatus.SUCCESS else print(f"[run] warning: {line}", flush=True)
+        print(f"[run] summary: {plan.summary}", flush=True)
+    elif o.done and not o.stopping_faults():
+        o.add(ExitStatus.NODE_FAILURE, f"/efd_shape_broadcaster: no run summary written ({plan.summary})")
+    if plan.bridges and plan.summary.is_file() and o.done:
+        from ..cli.robotino_loop import compare
+
+        compare(sup.sc, out, json.loads(plan.summary.read_text()), plan.robots, _processes(plan),
+                plan.emulator_stats)
+    if o.interrupted:
+        o.statuses.append(ExitStatus.INTERRUPTED)
+    status = most_severe(o.statuses)
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    verdict = {"status": int(status), "status_name": status.name, "reasons": o.reasons, "faults": o.faults,
+               "estop": o.estop, "killed": o.killed, "interrupted": o.interrupted,
+               "run_time_s": run_time(sup.watch), "wall_s": time.monotonic() - sup.watch.started_wall,
+               "supervisor_cpu_s": me.ru_utime + me.ru_stime, "processes_cpu_s": kids.ru_utime + kids.ru_stime,
+               "processes": _processes(plan)}
+    if plan.bridges:
+        verdict["endpoints"] = {r: list(e) for r, e in zip(sup.sc.robot_names, sup.opts.endpoints)}
+    (out / "run.json").write_text(json.dumps(verdict, indent=2) + "\n")
+    if status == ExitStatus.SUCCESS:
+        return 0
+    head = f"[run] {status.name} (exit {int(status)})"
+    for reason in o.reasons:
+        print(f"{head}: {reason}", file=sys.stderr, flush=True)
+    if not o.reasons:
+        print(f"{head}: stopped on request (logs in {out / 'logs'})", file=sys.stderr, flush=True)
+    return int(status)
