@@ -12,9 +12,10 @@ import graph_util
 import pytest
 
 from uav_ugv_formation.drivers.http_deadline import DeadlineExceeded, DeadlineHTTPConnection
-from uav_ugv_formation.drivers.robotino_rest import (
-    Backoff, RestError, RobotinoRestClient, RobotinoRestDriver, ir_distance, omnidrive_body, parse_bumper,
-    parse_distances, parse_odometry, parse_power)
+from uav_ugv_formation.drivers.robotino_client import RobotinoRestClient
+from uav_ugv_formation.drivers.robotino_payloads import (RestError, ir_distance, omnidrive_body, parse_bumper,
+                                                         parse_distances, parse_odometry, parse_power)
+from uav_ugv_formation.drivers.robotino_rest import Backoff, RobotinoRestDriver
 
 
 def wait_for(pred, timeout=20.0):

@@ -48,7 +48,8 @@ from ..core.robotino import body_to_wheel_speeds, rad_s_to_motor_rpm
 from ..core.robotino_command import CommandShaper
 from ..core.se2 import OdometryAnchor
 from ..core.status import ExitStatus
-from ..drivers.robotino_rest import OdometryReading, PowerReading, RestError, RobotinoRestDriver, ir_distance
+from ..drivers.robotino_payloads import OdometryReading, PowerReading, RestError, ir_distance
+from ..drivers.robotino_rest import RobotinoRestDriver
 from ..ros import robotino_convert as rc
 from ..ros import topics
 from ..ros.convert import stamp_ns

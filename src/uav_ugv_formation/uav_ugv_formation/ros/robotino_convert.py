@@ -32,7 +32,7 @@ from sensor_msgs.msg import BatteryState, LaserScan
 
 from ..core.rotation import yaw_quaternion
 from ..core.se2 import Pose2
-from ..drivers.robotino_rest import IR_RANGE_M, N_DISTANCE_SENSORS, OdometryReading, PowerReading
+from ..drivers.robotino_payloads import IR_RANGE_M, N_DISTANCE_SENSORS, OdometryReading, PowerReading
 
 
 def _diag6(values: Sequence[float]) -> list[float]:

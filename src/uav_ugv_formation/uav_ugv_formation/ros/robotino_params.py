@@ -14,7 +14,7 @@ from typing import Any
 from ..core.robotino import (DEFAULT_MODEL, DEFAULT_WHEEL_ANGLES_DEG, ROBOT_LIMITS, RobotinoGeometry,
                              RobotModel, SpeedBounds, resolve_model)
 from ..core.robotino_command import Admission, Ramp
-from ..drivers.robotino_rest import MIN_SEND_RATE_HZ
+from ..drivers.robotino_payloads import MIN_SEND_RATE_HZ
 
 DEFAULTS: dict[str, Any] = {
     "robot_model": DEFAULT_MODEL,                    # robotino3 | robotino4 | api2_default
