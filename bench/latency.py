@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|")
     for plain, comp in zip(results[0::2], results[1::2]):
         ms = plain["steps"] * sc.dt * 1e3
-        cell = (lambda f: f"{f(plain)} / {f(comp)}")
+        cell = (lambda f, a=plain, b=comp: f"{f(a)} / {f(b)}")
         print(f"| {plain['label']} | {'' if plain['kind'] == 'constant' else '0..'}{ms:.0f} | "
               + cell(lambda r: f"{r['max_error_m']:.3f}") + " | "
               + cell(lambda r: " ".join(f"{v:.3f}" for v in r["mean_abs_ex"].values())) + " | "

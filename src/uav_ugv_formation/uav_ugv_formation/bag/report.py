@@ -44,23 +44,14 @@ from typing import Any, Optional
 import numpy as np
 
 from ..core.efd import EFD, distance_to_curve
+from ..core.kinematic import wrap_angle
 from ..core.metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, format_table2, table2
+from ..core.rotation import quaternion_yaw
+from ..core.stamps import stamp_s
 from ..ros import topics as graph
 from .reader import Bag, BagError, custom_data, ensure_type, integrity, open_bag
 
 PHASE_DEPLOYMENT, PHASE_TVF = 1, 2
-
-
-def _t(stamp: Any) -> float:
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-
-
-def _yaw(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def _columns(rows: list[tuple], names: tuple[str, ...]) -> dict[str, np.ndarray]:
@@ -141,7 +132,7 @@ def load(bag: Bag) -> RunData:
         if kind == "tracking":
             # curve_distance: true distance; older bags (no ipf_distance) held the IPF estimate there
             new = hasattr(d, "ipf_distance")
-            rows[(kind, r)].append((_t(d.header.stamp), d.phase, d.e_x, d.e_y, d.e_theta, d.h_value,
+            rows[(kind, r)].append((stamp_s(d.header.stamp), d.phase, d.e_x, d.e_y, d.e_theta, d.h_value,
                                     d.curve_distance if new else math.nan,
                                     d.pose.x, d.pose.y, d.pose.theta, d.reference_pose.x, d.reference_pose.y,
                                     d.reference_pose.theta, d.reference_v, d.reference_w, d.v_c, d.w_c,
@@ -151,18 +142,18 @@ def load(bag: Bag) -> RunData:
                                           or getattr(d, "reentry_scale", 1.0) < 1.0)))
         elif kind == "odom":
             p, tw = d.pose.pose, d.twist.twist
-            rows[(kind, r)].append((_t(d.header.stamp), p.position.x, p.position.y, _yaw(p.orientation),
+            rows[(kind, r)].append((stamp_s(d.header.stamp), p.position.x, p.position.y, quaternion_yaw(p.orientation),
                                     tw.linear.x, tw.angular.z))
         elif kind == "torques":
-            rows[(kind, r)].append((_t(d.header.stamp), d.tau_right, d.tau_left))
+            rows[(kind, r)].append((stamp_s(d.header.stamp), d.tau_right, d.tau_left))
         elif kind == "leader":
             p, e, ref = d.pose.position, d.euler, d.reference_position
-            rows[(kind, r)].append((_t(d.header.stamp), p.x, p.y, p.z, e.x, e.y, e.z, ref.x, ref.y, ref.z,
+            rows[(kind, r)].append((stamp_s(d.header.stamp), p.x, p.y, p.z, e.x, e.y, e.z, ref.x, ref.y, ref.z,
                                     d.reference_yaw, d.u_z, d.u_phi, d.u_theta, d.u_psi))
         else:
             base = EFD(0.0, 0.0, np.asarray(d.a, float), np.asarray(d.b, float), np.asarray(d.c, float),
                        np.asarray(d.d, float))
-            shapes.append(Shape(_t(d.header.stamp), int(d.phase), float(d.task_time),
+            shapes.append(Shape(stamp_s(d.header.stamp), int(d.phase), float(d.task_time),
                                 base.rotated(float(d.psi)).translated(float(d.a0), float(d.c0))))
     run = RunData(robots)
     for (kind, r), rr in rows.items():
@@ -238,7 +229,7 @@ def metrics(run: RunData, bag: Bag, tolerance_m: float = 0.05) -> dict[str, Any]
     if run.leader is not None:
         L = run.leader
         eh = np.hypot(L["x_r"] - L["x"], L["y_r"] - L["y"])
-        ez, ey = L["z_r"] - L["z"], _wrap(L["psi_r"] - L["psi"])
+        ez, ey = L["z_r"] - L["z"], wrap_angle(L["psi_r"] - L["psi"])
         tvf = L["t"] >= t_sw if t_sw is not None else np.zeros_like(L["t"], bool)
         out["leader"] = {span: {"horizontal_m": _stats(eh[m]), "altitude_m": _stats(ez[m]), "yaw_rad": _stats(ey[m]),
                                 "samples": int(m.sum())}
@@ -286,138 +277,6 @@ def print_report(bag: Bag, rep: dict[str, Any]) -> str:
 
 
 
-# --------------------------------------------------------------------------- figures
-
-def _fig(nrows: int, title: str, height: float = 2.6) -> tuple[Any, Any]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(nrows, 1, figsize=(8, height * nrows), sharex=True, squeeze=False)
-    fig.suptitle(title)
-    return fig, axes[:, 0]
-
-
-def _save(fig: Any, path: Path, files: list[str]) -> None:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    files.append(str(path))
-
-
-def _mark_switch(axes: Any, rep: dict[str, Any]) -> None:
-    t = rep["deployment"]["switch_stamp_s"]
-    if t is not None:
-        for ax in axes:
-            ax.axvline(t, color="k", lw=0.6, ls=":")
-
-
-def write_figures(run: RunData, rep: dict[str, Any], out: Path) -> list[str]:
-    """Figs. 11-16 of the paper as PNGs in ``out``; returns the paths written."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    files: list[str] = []
-    # Fig. 11: paths and the formation curve at several times
-    fig, ax = plt.subplots(figsize=(7, 7))
-    tvf = [s for s in run.shapes if s.phase == PHASE_TVF]
-    dep = [s for s in run.shapes if s.phase == PHASE_DEPLOYMENT]
-    picks = ([dep[-1]] if dep else []) + [tvf[i] for i in np.linspace(0, len(tvf) - 1, min(5, len(tvf))).astype(int)]
-    for n, s in enumerate(picks):
-        pts = s.curve.sample(300)
-        ax.plot(np.r_[pts[:, 0], pts[0, 0]], np.r_[pts[:, 1], pts[0, 1]], color=plt.cm.viridis(n / max(1, len(picks))),
-                lw=0.9, label=f"curve t={s.t:.1f} s")
-    for r in run.robots:
-        src = run.odom.get(r) or run.tracking[r]
-        ax.plot(src["x"], src["y"], lw=1.2, label=f"{r} path")
-        ax.plot(src["x"][:1], src["y"][:1], "o", color=ax.lines[-1].get_color())
-        for s in picks:
-            j = int(np.argmin(np.abs(src["t"] - s.t)))
-            ax.plot(src["x"][j], src["y"][j], "s", ms=4, color=ax.lines[-1].get_color())
-    if run.leader is not None:
-        ax.plot(run.leader["x"], run.leader["y"], "k--", lw=0.8, label="leader (xy)")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title("Fig. 11: robot paths and formation curve")
-    ax.legend(fontsize=6, loc="best")
-    _save(fig, out / "fig11_paths.png", files)
-    # Fig. 12: H(x_j, y_j) during deployment
-    fig, axes = _fig(1, "Fig. 12: H(x_j, y_j) during deployment")
-    for r in run.robots:
-        tr = run.tracking[r]
-        m = tr["phase"] == PHASE_DEPLOYMENT
-        axes[0].plot(tr["t"][m], tr["h"][m], label=r)
-    axes[0].set_ylabel("H")
-    axes[0].set_xlabel("t (s)")
-    axes[0].legend(fontsize=7)
-    _save(fig, out / "fig12_h_deployment.png", files)
-    # Fig. 13: leader errors and inputs
-    if run.leader is not None:
-        L = run.leader
-        fig, axes = _fig(3, "Fig. 13: leader tracking errors and inputs")
-        for k, lab in (("x", "x_d - x"), ("y", "y_d - y"), ("z", "z_d - z")):
-            axes[0].plot(L["t"], L[k + "_r"] - L[k], label=lab)
-        axes[0].set_ylabel("m")
-        axes[1].plot(L["t"], _wrap(L["psi_r"] - L["psi"]), label="psi_d - psi")
-        axes[1].set_ylabel("rad")
-        for k in ("u_z", "u_phi", "u_theta", "u_psi"):
-            axes[2].plot(L["t"], L[k], label=k)
-        axes[2].set_ylabel("N, N m")
-        axes[2].set_xlabel("t (s)")
-        for a in axes:
-            a.legend(fontsize=7)
-        _mark_switch(axes, rep)
-        _save(fig, out / "fig13_leader.png", files)
-    # Fig. 14: robot tracking errors
-    fig, axes = _fig(3, "Fig. 14: robot tracking errors")
-    for r in run.robots:
-        tr = run.tracking[r]
-        for a, k in zip(axes, ("e_x", "e_y", "e_theta")):
-            a.plot(tr["t"], tr[k], label=r)
-            a.set_ylabel(k + (" (rad)" if k == "e_theta" else " (m)"))
-    axes[-1].set_xlabel("t (s)")
-    axes[0].legend(fontsize=7)
-    _mark_switch(axes, rep)
-    _save(fig, out / "fig14_tracking_errors.png", files)
-    # Fig. 15: velocities
-    if run.odom:
-        fig, axes = _fig(2, "Fig. 15: robot velocities (odom) and references")
-        for r in run.robots:
-            od, tr = run.odom.get(r), run.tracking[r]
-            if od is None:
-                continue
-            axes[0].plot(od["t"], od["v"], label=f"{r} v")
-            axes[0].plot(tr["t"], tr["v_r"], "--", lw=0.7, color=axes[0].lines[-1].get_color())
-            axes[1].plot(od["t"], od["w"], label=f"{r} w")
-            axes[1].plot(tr["t"], tr["w_r"], "--", lw=0.7, color=axes[1].lines[-1].get_color())
-        axes[0].set_ylabel("v (m/s)")
-        axes[1].set_ylabel("w (rad/s)")
-        axes[1].set_xlabel("t (s)")
-        axes[0].legend(fontsize=7)
-        _mark_switch(axes, rep)
-        _save(fig, out / "fig15_velocities.png", files)
-    # Fig. 16: torques
-    if run.torques:
-        fig, axes = _fig(2, "Fig. 16: wheel torques")
-        for r in run.robots:
-            tq = run.torques.get(r)
-            if tq is None:
-                continue
-            axes[0].plot(tq["t"], tq["tau_r"], label=r)
-            axes[1].plot(tq["t"], tq["tau_l"], label=r)
-        axes[0].set_ylabel("tau_R (N m)")
-        axes[1].set_ylabel("tau_L (N m)")
-        axes[1].set_xlabel("t (s)")
-        axes[0].legend(fontsize=7)
-        _mark_switch(axes, rep)
-        _save(fig, out / "fig16_torques.png", files)
-    return files
-
-
 def main(argv: Optional[list[str]] = None) -> int:
     """CLI entry point (``uav-ugv-report`` / ``report``)."""
     ap = argparse.ArgumentParser(prog="uav-ugv-report", description="Table 2, deployment and leader metrics and "
@@ -444,6 +303,7 @@ def main(argv: Optional[list[str]] = None) -> int:
                   "topics": {t: {"type": i.msgtype, "count": i.count} for t, i in bag.topics.items()},
                   "custom_data": custom_data(bag)}
     if not args.no_plots:
+        from ..plot.figures import write_figures
         rep["figures"] = write_figures(run, rep, out)
         from ..plot.deployment import figure_from_bag
         fig = figure_from_bag(bag, run, out / "deployment.png")

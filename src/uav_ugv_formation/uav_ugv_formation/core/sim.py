@@ -37,8 +37,8 @@ import numpy as np
 from .bounds import divergence
 from .efd import EFD
 from .field import FieldChoice
-from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
-                        ShapeBroadcasterCore, ShapeSample)
+from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, ControlOutput, DeploymentOutcome,
+                        FormationControllerCore, ShapeBroadcasterCore, ShapeSample)
 from .ipf import IPF
 from .kinematic import predict_pose, tracking_error
 from .metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, TABLE2_ROWS, table2
@@ -153,7 +153,7 @@ def make_plant(sc: Scenario, models: list[FrictionDisturbance]) -> UGVPlant:
 
 @dataclass
 class SimParts:
-    """What a batch run steps, built once per run (``simulate`` and bench/perf.py's timed copy of it)."""
+    """What a batch run steps, built once per run (by :func:`sim_parts`, or given to :func:`simulate`)."""
 
     leader: Any
     broadcaster: ShapeBroadcasterCore
@@ -192,7 +192,22 @@ def seen_step(k: int, previous: int, latency_steps: int) -> int:
     return min(k, max(previous, k - max(0, int(latency_steps)), 0))
 
 
+@dataclass(frozen=True)
+class StepView:
+    """One step of :func:`simulate` as its ``on_step`` hook sees it, before the plant and leader advance."""
+
+    k: int
+    t: float                          # t_k [s]
+    leader: LeaderState               # L_k
+    planar: LeaderPlanar              # L_k in the plane
+    states: np.ndarray                # (N, 5) plant states q_k, (x, y, θ, v, w)
+    shape: ShapeSample                # S_k
+    outputs: list[ControlOutput]      # each controller's output at step k
+    taus: np.ndarray                  # (N, 2) wheel torques applied over [t_k, t_k + dt) [N m]
+
+
 def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None,
+             parts: Optional[SimParts] = None, on_step: Optional[Callable[[StepView], None]] = None,
              latency: Optional[Callable[[int], int]] = None,
              horizon: Optional[Callable[[int, int], float]] = None) -> SimulationResult:
     """Run Task 1 then Task 2 of scenario ``sc``; return logs and metrics.
@@ -201,6 +216,11 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
     each controller's command from (q_k, L_k, S_k); the velocity loop; then the
     plant, the leader (tracking Task-2 time S_k.task_time + dt) and the
     deployment references advance by dt.
+
+    ``parts``: the objects to step (default :func:`sim_parts` of ``sc``; bench/perf.py passes
+    them with their calls timed); ``on_step``: called once per step with its :class:`StepView`
+    after the commands and before the plant advances (bench/perf.py times the nodes' message
+    conversions on it). Neither changes the run.
 
     ``latency`` (None: the lockstep graph, exactly): steps of pose-to-torque latency at step k, as in a
     realtime graph on a loaded host (:func:`seen_step`): each controller and velocity loop of step k works
@@ -211,7 +231,7 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
     compensation as the realtime graph does it (bench/latency.py compares it with none).
     """
     dt = sc.dt
-    parts = sim_parts(sc)
+    parts = sim_parts(sc) if parts is None else parts
     past: list[np.ndarray] = []             # plant states of steps src_{k-1} .. k (latency only)
     src = -1
     leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
@@ -234,6 +254,7 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
             del past[:len(past) - 1 - (k - new_src)]
             src, seen = new_src, past[0]
         taus = np.zeros((sc.n_robots, 2))
+        outputs = []
         for j, ctrl in enumerate(controllers):
             s = states[j]
             q = seen[j][:3]
@@ -243,12 +264,15 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
             taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), seen[j][3:5], dt)
             if seen is not states:
                 out = replace(out, e=tracking_error(s[:3], out.ref))
+            outputs.append(out)
             ref = out.ref
             logs[j].rows.append([t, shape.phase, *s[:3], *s[3:5], *ref.p, ref.theta, ref.v, ref.w, *out.e,
                                  out.v_c, out.w_c, *taus[j], out.h, out.curve_distance, out.lyapunov,
                                  out.lyap_definite, out.lyap_residual, out.ipf_distance])
             ctrl.advance(dt)
         leader_rows.append([t, *ls.position, *ls.euler, *ls.reference_position, ls.reference_psi, ls.inputs[0]])
+        if on_step is not None:
+            on_step(StepView(k, t, ls, lp, states, shape, outputs, taus))
         plant.step(taus, dt)
         bad = ~np.isfinite(plant.state).all(axis=1)
         if bad.any():
