@@ -10,7 +10,7 @@ import pytest
 from uav_ugv_formation.core import viz
 from uav_ugv_formation.core.efd import EFD
 from uav_ugv_formation.core.formation import ShapeBroadcasterCore
-from uav_ugv_formation.core.quadrotor import leader_from_config
+from uav_ugv_formation.core.leader import build_leader
 from uav_ugv_formation.core.scenario import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -74,7 +74,7 @@ def test_no_sign_change_no_segments():
 def test_zero_set_of_the_sec71_deployment_ipf_lies_on_the_curve():
     """The world-metre terms /formation/shape carries draw the deployment curve (Sec. 7.1)."""
     sc = load_scenario(CONFIG / "sim_case2.yaml")
-    l0 = leader_from_config(sc.leader, sc.dt).state
+    l0 = build_leader(sc.leader, sc.dt).state
     core = ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi))
     box = viz.curve_box(core.curve, margin=0.05)
     seg = viz.ipf_zero_set(core.ipf.terms(), box, cells=96)
@@ -102,7 +102,7 @@ def test_error_vector_is_the_robot_frame_error_rotated_to_the_world():
 
 def test_leader_reference_path_of_table1():
     sc = load_scenario(CONFIG / "sim_case2.yaml")
-    path = viz.leader_reference_path(sc.leader, sc.tvf_duration_s, step_s=0.1)
+    path = viz.leader_reference_path(sc.leader.reference, sc.tvf_duration_s, step_s=0.1)
     assert path.shape == (201, 3)
     t = np.linspace(0, 20, 201)
     # middle of the circle piece (no blending at t = 10): (30 + 15 cos(10π/12 − 5π/6), 35 + 15 sin(0), 7)

@@ -1,6 +1,6 @@
 """Load-time bounds of a scenario: every check here refuses the scenario with one line naming the key.
 
-Run by :func:`scenario.load_scenario` after the keys themselves were parsed;
+Run by :func:`scenario.load_scenario` once the schema (:mod:`sections`) has typed every key;
 each bound is derived below, so a scenario that passes can run to its end.
 
 Names (``robots.names``; :func:`ros_name_problem`). A robot name becomes the
@@ -78,8 +78,6 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 import numpy as np
 
 from .errors import ScenarioError
-from .limits import RobotLimits
-from .validate import number
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -139,11 +137,11 @@ def loop_rates(sc: "Scenario", v_task2: float) -> dict[str, float]:
         rates["torque loop (44), K4"] = max(sc.torque.K4)
     else:
         rates["Case 1 servo K_s"] = max(sc.case1_servo)
-    from .quadrotor import QuadrotorLeader, leader_from_config
-    leader = leader_from_config(sc.leader, sc.dt)
-    if isinstance(leader, QuadrotorLeader):
-        for axis in ("x", "y", "z", "psi", "phi", "theta"):
-            g = getattr(leader.gains, axis)
+    from .enums import LeaderModel
+    from .quadrotor_pid import PID_AXES
+    if sc.leader.model is LeaderModel.QUADROTOR:
+        for axis in PID_AXES:
+            g = getattr(sc.leader.gains, axis)
             rates[f"leader PID {axis} (48)"] = _second_order_rate(g.kp * g.td, g.kp)
     return rates
 
@@ -182,9 +180,8 @@ def task2_grid(sc: "Scenario") -> np.ndarray:
 
 def check_expressions(sc: "Scenario") -> None:
     """Every expression of the scenario over the Task-2 step times it is evaluated at (module doc)."""
-    from .leader_reference import LeaderReference
     grid = task2_grid(sc)
-    ref = LeaderReference.from_config(sc.leader["reference"], "leader.reference")
+    ref = sc.leader.reference
     for expr, lo, hi in ref.expression_windows():
         expr.check_range(grid[(grid > 0.0) & (grid < hi)] if lo <= 0.0 else grid[(grid >= lo) & (grid < hi)])
     for exprs in sc.shape.dynamic.variation.values():
@@ -194,8 +191,7 @@ def check_expressions(sc: "Scenario") -> None:
 
 def reference_speed(sc: "Scenario", samples: int = 201) -> float:
     """Largest Task-2 reference speed [m/s] bound |ṗ_q| + |ψ̇_q| ρ + |ρ̇| (module doc), on ``samples`` times."""
-    from .leader_reference import LeaderReference
-    ref = LeaderReference.from_config(sc.leader["reference"], "leader.reference")
+    ref = sc.leader.reference
     dyn = sc.shape.dynamic
     speed = 0.0
     for t in np.linspace(0.0, sc.tvf_duration_s, samples):
@@ -209,7 +205,6 @@ def reference_speed(sc: "Scenario", samples: int = 201) -> float:
 # ----------------------------------------------------------------------------- poses
 def _check_poses(sc: "Scenario", footprint: float) -> None:
     from .efd import distance_to_curve
-    from .leader_reference import LeaderReference
     from .scenario import deployment_curve
     poses = sc.initial_poses
     d = sc.ugv.d
@@ -221,7 +216,7 @@ def _check_poses(sc: "Scenario", footprint: float) -> None:
                 raise ScenarioError(f"robots.initial_poses[{j}]", f"{sc.robot_names[j]} is {gap:.3g} m from "
                                     f"{sc.robot_names[i]} (axle to axle), closer than two footprints "
                                     f"(2 × robots.footprint_radius_m = {2 * footprint:.3g} m)")
-    hover = LeaderReference.from_config(sc.leader["reference"], "leader.reference").hover_point
+    hover = sc.leader.hover_point
     curve = deployment_curve(sc.shape, hover[:2], float(hover[3]))
     reach = sc.deployment.force_max * sc.time_limit_s
     pts = curve.sample(400)
@@ -244,22 +239,14 @@ def equivalent_radius(sc: "Scenario") -> float:
 
 # ----------------------------------------------------------------------------- entry points
 def check_bounds(sc: "Scenario") -> "Scenario":
-    """Parse ``robots.limits``, ``robots.footprint_radius_m``, ``tvf.max_error_m`` and check every bound."""
-    raw: Mapping[str, Any] = sc.raw
-    robots = raw.get("robots") or {}
-    limits = RobotLimits.from_config(robots.get("limits"))
-    footprint = robots.get("footprint_radius_m")
-    footprint = math.hypot(sc.ugv.L_w, sc.ugv.R_w) if footprint is None else number(
-        footprint, "robots.footprint_radius_m", positive=True)
-    sc = replace(sc, limits=limits, footprint_radius_m=footprint)
+    """Check every bound of the typed scenario ``sc``; return it with ``tvf.max_error_m`` (or its default) set."""
     _check_dt_grid(sc)
     check_expressions(sc)
     v2 = reference_speed(sc) if sc.tvf_duration_s > 0 else 0.0
     _check_dt_loops(sc, v2)
-    _check_poses(sc, footprint)
-    bound = (raw.get("tvf") or {}).get("max_error_m")
-    max_error = equivalent_radius(sc) if bound is None else number(bound, "tvf.max_error_m", positive=True)
-    return replace(sc, max_error_m=max_error)
+    _check_poses(sc, sc.footprint_radius_m)
+    bound = sc.spec.tvf.max_error_m
+    return replace(sc, max_error_m=equivalent_radius(sc) if bound is None else bound)
 
 
 def divergence(sc: "Scenario", rows: Sequence[Mapping[str, Any]]) -> Optional[list[str]]:

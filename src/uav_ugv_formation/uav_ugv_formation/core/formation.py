@@ -59,6 +59,7 @@ import numpy as np
 
 from .deployment import DeploymentReference
 from .efd import EFD, efd_offset
+from .enums import Phase, XiW
 from .field import FieldDescriptor, field_from_descriptor
 from .ipf import fit_ipf
 from .kinematic import (Reference, control_law, lyapunov, lyapunov_rate_terms, tracking_error, xi_w_paper)
@@ -67,7 +68,8 @@ from .projection import CurveProjector
 from .scenario import Scenario, build_deployment_field, deployment_curve
 from .tvf import LeaderPlanar, assign_delta, to_reference, tvf_reference
 
-PHASE_DEPLOYMENT, PHASE_TVF, PHASE_DONE = 1, 2, 3
+# The phases of FormationShape.phase (wire values 1, 2, 3): names kept for the nodes' imports.
+PHASE_DEPLOYMENT, PHASE_TVF, PHASE_DONE = Phase.DEPLOYMENT, Phase.TVF, Phase.DONE
 
 Vectors = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -272,7 +274,7 @@ class FormationControllerCore:
                 ref = to_reference(tref, self.theta_r)
                 self.theta_r = ref.theta
                 e = tracking_error(q, ref)
-                if gains.xi_w == "paper":
+                if gains.xi_w == XiW.PAPER:
                     xi = xi_w_paper(e, ref.v, leader.psi_dot, tref.offset_norm, tref.offset_rate_norm, gains, sc.ugv.d)
         saturated, scale = False, 1.0
         if leader is None or shape.phase == PHASE_DONE:

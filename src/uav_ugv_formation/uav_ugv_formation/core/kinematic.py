@@ -53,6 +53,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .enums import XiW
+from .schema import key
+
 
 def wrap_angle(a: float) -> float:
     """Wrap an angle to [−π, π)."""
@@ -63,11 +66,11 @@ def wrap_angle(a: float) -> float:
 class KinematicGains:
     """Gains of (24) / (31): K_x [1/s], K_y [rad/m²], K_θ [rad/m], K_v [m/s]."""
 
-    K_x: float
-    K_y: float
-    K_theta: float
-    K_v: float
-    xi_w: str = "off"   # "off" or "paper" (eq. 33 as printed)
+    K_x: float = key(unit="1/s", doc="K_x", positive=True)
+    K_y: float = key(unit="rad/m²", doc="K_y", positive=True)
+    K_theta: float = key(unit="rad/m", doc="K_θ", positive=True)
+    K_v: float = key(unit="m/s", doc="K_v", positive=True)
+    xi_w: XiW = key(XiW.OFF, "", "off, or paper (eq. 33 as printed)")
 
 
 @dataclass(frozen=True)

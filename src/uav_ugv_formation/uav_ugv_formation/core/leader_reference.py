@@ -87,19 +87,17 @@ psi is blended like the positions (pieces must be given unwrapped, as above).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Mapping, Optional, Sequence
 
 import numpy as np
 
 from .errors import ScenarioError
 from .expr import Expression
-from .validate import check_keys, number
 
-_AXES = ("x", "y", "z", "psi")
-_PIECE_KEYS = frozenset(("until",) + _AXES)
-_TOP_KEYS = frozenset(("blend_s", "start_blend_s", "hold_blend_s", "pieces"))
+if TYPE_CHECKING:
+    from .sections import ReferenceSpec
+
 DEFAULT_BLEND_S = 1.0
 
 
@@ -157,13 +155,6 @@ def _blend(a: np.ndarray, b: np.ndarray, t: float, start: float, width: float) -
     return out
 
 
-def _parse_piece(cfg: Any, key: str) -> _Piece:
-    check_keys(cfg, key, _PIECE_KEYS, ("until",) + _AXES)
-    until = number(cfg["until"], f"{key}.until")
-    exprs = tuple(Expression(cfg[a], f"{key}.{a}") for a in _AXES)
-    return _Piece(until, exprs)  # type: ignore[arg-type]
-
-
 class LeaderReference:
     """Continuous (C2) piecewise leader reference; see the module docstring."""
 
@@ -182,39 +173,17 @@ class LeaderReference:
 
     # ------------------------------------------------------------------ config
     @classmethod
+    def from_spec(cls, spec: "ReferenceSpec") -> "LeaderReference":
+        """The reference of a typed ``leader.reference`` section (:class:`sections.ReferenceSpec`, validated)."""
+        pieces = [_Piece(p.until, (p.x, p.y, p.z, p.psi)) for p in spec.pieces]
+        return cls(pieces, spec.blend_s, spec.start, spec.hold)
+
+    @classmethod
     def from_config(cls, cfg: Mapping, key: str = "leader.reference") -> "LeaderReference":
-        """Validate a ``reference:`` mapping and build the reference."""
-        check_keys(cfg, key, _TOP_KEYS, ("pieces",))
-        blend = number(cfg.get("blend_s", DEFAULT_BLEND_S), f"{key}.blend_s")
-        if blend <= 0.0:
-            raise ScenarioError(f"{key}.blend_s", "must be > 0")
-        widths = {}
-        for name in ("start_blend_s", "hold_blend_s"):
-            widths[name] = number(cfg.get(name, blend), f"{key}.{name}")
-            if widths[name] <= 0.0:
-                raise ScenarioError(f"{key}.{name}", "must be > 0")
-        raw = cfg["pieces"]
-        if isinstance(raw, (str, bytes)) or not isinstance(raw, Sequence) or len(raw) == 0:
-            raise ScenarioError(f"{key}.pieces", "expected a non-empty list of pieces")
-        pieces = [_parse_piece(p, f"{key}.pieces[{i}]") for i, p in enumerate(raw)]
-        previous = 0.0
-        for i, piece in enumerate(pieces):
-            pkey = f"{key}.pieces[{i}].until"
-            if piece.until <= previous:
-                raise ScenarioError(pkey, f"must be > {previous:g} (until must increase from 0)")
-            before = widths["start_blend_s"] if i == 0 else 0.5 * blend
-            after = 0.5 * (widths["hold_blend_s"] if i == len(pieces) - 1 else blend)
-            if piece.until - previous < before + after - 1e-12:
-                raise ScenarioError(pkey, f"piece shorter ({piece.until - previous:g} s) than its "
-                                          f"blend windows need ({before + after:g} s)")
-            previous = piece.until
-        for i, piece in enumerate(pieces):
-            for a, e in zip(_AXES, piece.exprs):
-                start = 0.0 if i == 0 else pieces[i - 1].until
-                for t in (start, piece.until, start - 0.5 * blend, piece.until + 0.5 * blend):
-                    if not math.isfinite(e(max(t, 0.0))):
-                        raise ScenarioError(f"{key}.pieces[{i}].{a}", f"not finite at t={t:g}")
-        return cls(pieces, blend, widths["start_blend_s"], widths["hold_blend_s"])
+        """The reference of a raw ``reference:`` mapping, validated by :class:`sections.ReferenceSpec`."""
+        from .schema import load
+        from .sections import ReferenceSpec
+        return cls.from_spec(load(ReferenceSpec, cfg, key))
 
     # ---------------------------------------------------------------- queries
     @property

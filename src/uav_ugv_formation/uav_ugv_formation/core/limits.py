@@ -37,41 +37,28 @@ the Sec. 7.1 robot with the defaults.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, Mapping
-
 import numpy as np
 
+from .schema import key
 from .ugv import UGVParams
-from .validate import check_keys, number
 
 #: Above this the odometry of a robot is refused as out of range (ros.convert.odometry_problem):
 #: a limit beyond it would command speeds no odometry could confirm.
 MAX_SPEED = 100.0
 SMOOTHSTEP5_PEAK_RATE = 15.0 / 8.0
+_ODOMETRY_RANGE = f"must be < {MAX_SPEED:g} (odometry beyond it is refused as out of range)"
 
 
 @dataclass(frozen=True)
 class RobotLimits:
     """Saturation limits of one robot: |v_c| <= v_max [m/s], |w_c| <= w_max [rad/s], |τ_i| <= tau_max [N m]."""
 
-    v_max: float = 20.0
-    w_max: float = 20.0
-    tau_max: float = 20.0
-
-    @classmethod
-    def from_config(cls, cfg: Any, key: str = "robots.limits") -> "RobotLimits":
-        cfg = check_keys(cfg, key, ("v_max", "w_max", "tau_max"), none_ok=True)
-        values: dict[str, float] = {}
-        for k, v in cfg.items():
-            x = number(v, f"{key}.{k}", positive=True)
-            if k in ("v_max", "w_max") and x >= MAX_SPEED:
-                from .errors import ScenarioError
-                raise ScenarioError(f"{key}.{k}", f"must be < {MAX_SPEED:g} (odometry beyond it is refused as "
-                                                  f"out of range), got {v!r}")
-            values[k] = x
-        return cls(**values)
+    v_max: float = key(20.0, "m/s", "clip of |v_c|", positive=True, hi=MAX_SPEED, hi_open=True,
+                       message=_ODOMETRY_RANGE)
+    w_max: float = key(20.0, "rad/s", "clip of |w_c|", positive=True, hi=MAX_SPEED, hi_open=True,
+                       message=_ODOMETRY_RANGE)
+    tau_max: float = key(20.0, "N m", "clip of each wheel torque", positive=True)
 
 
 def saturate_command(v: float, w: float, limits: RobotLimits) -> tuple[float, float, bool]:
@@ -109,9 +96,5 @@ def ramp(u: float) -> float:
     return u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
-def limits_from_config(robots: Mapping[str, Any]) -> RobotLimits:
-    return RobotLimits.from_config(robots.get("limits"))
-
-
 __all__ = ["RobotLimits", "saturate_command", "saturate_torques", "acceleration_capability", "reentry_time", "ramp",
-           "MAX_SPEED", "limits_from_config"]
+           "MAX_SPEED"]

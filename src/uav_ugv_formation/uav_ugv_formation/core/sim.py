@@ -37,15 +37,16 @@ import numpy as np
 from .bounds import divergence
 from .efd import EFD
 from .field import FieldChoice
+from .enums import CompareWith
 from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
                         ShapeBroadcasterCore, ShapeSample)
 from .ipf import IPF
 from .metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, TABLE2_ROWS, table2
-from .quadrotor import LeaderState, leader_from_config
+from .leader import LeaderState, build_leader
 from .scenario import Scenario
 from .torque import RobustTorqueController, VelocityServo
 from .tvf import LeaderPlanar
-from .ugv import FrictionDisturbance, UGVPlant
+from .ugv import FrictionDisturbance, UGVPlant, friction_models
 
 
 def leader_planar(s: LeaderState) -> LeaderPlanar:
@@ -111,7 +112,7 @@ def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, d
     :func:`status.summary_verdict`.
     """
     reasons = list(diverged) + (divergence(sc, rows) or [])
-    paper = PAPER_TABLE2.get(sc.case, {}) if sc.compare_with == "table2" else {}
+    paper = PAPER_TABLE2.get(sc.case, {}) if sc.compare_with == CompareWith.TABLE2 else {}
     per_robot = {}
     for j, name in enumerate(sc.robot_names):
         per_robot[name] = {**rows[j], "paper": {r: paper[r][j] for r in TABLE2_ROWS if j < len(paper.get(r, []))}}
@@ -130,13 +131,6 @@ def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, d
         "diverged": reasons or None,
         "max_error_m": sc.max_error_m,
     }
-
-
-def friction_models(sc: Scenario) -> list[FrictionDisturbance]:
-    """Per-robot friction/disturbance models, δ_j drawn from the scenario seed (robot order)."""
-    rng = np.random.default_rng(sc.seed)
-    deltas = rng.uniform(0.0, 1.0, sc.n_robots)
-    return [FrictionDisturbance(float(d), sc.friction[0], sc.friction[1], sc.disturbance) for d in deltas]
 
 
 def velocity_loops(sc: Scenario, models: list[FrictionDisturbance]) -> list:
@@ -164,7 +158,7 @@ class SimParts:
 
 def sim_parts(sc: Scenario) -> SimParts:
     """Leader at the hover point, broadcaster, plant, velocity loops and controllers of ``sc``."""
-    leader = leader_from_config(sc.leader, sc.dt)
+    leader = build_leader(sc.leader, sc.dt)
     l0 = leader.state
     models = friction_models(sc)
     return SimParts(leader, ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi)), make_plant(sc, models),

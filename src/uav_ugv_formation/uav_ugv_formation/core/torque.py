@@ -44,7 +44,9 @@ from typing import Optional
 
 import numpy as np
 
+from .enums import Switching
 from .limits import RobotLimits, saturate_torques
+from .schema import key
 from .ugv import FrictionDisturbance, UGVParams
 
 
@@ -52,11 +54,13 @@ from .ugv import FrictionDisturbance, UGVParams
 class TorqueGains:
     """K₄ [1/s] (diagonal), γ (N, N m), switching mode, boundary φ, v̇_c clip."""
 
-    K4: tuple[float, float] = (1.5, 1.5)
-    gamma: tuple[float, float] = (1.15, 0.435)
-    switching: str = "sign"
-    boundary: tuple[float, float] = (0.02, 0.02)
-    vc_dot_max: tuple[float, float] = (20.0, 40.0)
+    K4: tuple[float, float] = key((1.5, 1.5), "1/s", "K₄ of (44)", positive=True)
+    gamma: tuple[float, float] = key((1.15, 0.435), "N, N m", "γ of (45), must exceed the disturbance bound",
+                                     positive=True)
+    switching: Switching = key(Switching.SIGN, "", "sign (paper) or sat (boundary layer)")
+    boundary: tuple[float, float] = key((0.02, 0.02), "m/s, rad/s", "boundary layer φ for sat", positive=True)
+    vc_dot_max: tuple[float, float] = key((20.0, 40.0), "m/s², rad/s²", "clip of the finite-difference v̇_c",
+                                          positive=True)
 
 
 def switch(e_v: np.ndarray, gains: TorqueGains) -> np.ndarray:
@@ -64,7 +68,7 @@ def switch(e_v: np.ndarray, gains: TorqueGains) -> np.ndarray:
 
     ``e_v`` (2,) [m/s, rad/s]; ``gains`` the loop's gains (switching mode, boundary φ). Returns (2,), unitless.
     """
-    if gains.switching == "sat":
+    if gains.switching == Switching.SAT:
         return np.clip(e_v / np.asarray(gains.boundary), -1.0, 1.0)
     return np.sign(e_v)
 

@@ -24,21 +24,27 @@ zero-order-hold torques over ``substeps`` sub-steps of the control period.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+from .schema import key
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 
 @dataclass(frozen=True)
 class UGVParams:
     """Mechanical parameters of one robot (SI)."""
 
-    m: float = 15.0        # total mass m = m_c + 2 m_w [kg]
-    I: float = 0.71        # total equivalent inertia [kg m²]
-    R_w: float = 0.1       # wheel radius [m]
-    L_w: float = 0.32      # half axle length [m]
-    d: float = 0.05        # axle-to-centre-of-mass distance [m]
-    m_c: float = 13.0      # mass without drive units [kg] (assumed)
-    I_w: float = 0.0025    # wheel + rotor inertia about the axle [kg m²] (assumed)
+    m: float = key(15.0, "kg", "total mass m = m_c + 2 m_w", positive=True)
+    I: float = key(0.71, "kg m²", "total equivalent inertia", positive=True)
+    R_w: float = key(0.1, "m", "wheel radius", positive=True)
+    L_w: float = key(0.32, "m", "half axle length", positive=True)
+    d: float = key(0.05, "m", "axle-to-centre-of-mass distance", nonneg=True)
+    m_c: float = key(13.0, "kg", "mass without drive units (assumed)", positive=True)
+    I_w: float = key(0.0025, "kg m²", "wheel + rotor inertia about the axle (assumed)", positive=True)
 
     @property
     def M(self) -> np.ndarray:
@@ -158,3 +164,14 @@ class UGVPlant:
             s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self.state, self.t = s, self.t + dt
         return s
+
+
+def friction_models(sc: "Scenario") -> list[FrictionDisturbance]:
+    """Per-robot friction/disturbance models of scenario ``sc``, δ_j ~ U(0, 1) drawn from its seed (robot order).
+
+    The plant, the torque loops and the batch simulator all take them from here, so each robot's F̄ and τ̄_d
+    are the same in every process.
+    """
+    rng = np.random.default_rng(sc.seed)
+    deltas = rng.uniform(0.0, 1.0, sc.n_robots)
+    return [FrictionDisturbance(float(d), sc.friction[0], sc.friction[1], sc.disturbance) for d in deltas]

@@ -27,15 +27,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .efd import EFD
+from .enums import Phase
+
+if TYPE_CHECKING:
+    from .leader_reference import LeaderReference
 
 MAP = "map"
 LEADER_FRAME = "leader/base_link"
-PHASE_NAMES = {1: "deployment", 2: "TVF", 3: "done"}
+PHASE_NAMES = {Phase.DEPLOYMENT: "deployment", Phase.TVF: "TVF", Phase.DONE: "done"}
 
 
 def odom_frame(robot: str) -> str:
@@ -171,11 +175,8 @@ def error_vector(pose: Sequence[float], reference: Sequence[float]) -> np.ndarra
     return np.array([float(reference[0]) - float(pose[0]), float(reference[1]) - float(pose[1])])
 
 
-def leader_reference_path(leader_cfg: Mapping, duration_s: float, step_s: float = 0.1) -> np.ndarray:
-    """ξ_d(t) of ``leader.reference`` for t in [0, duration_s] every ``step_s``: shape (N, 3), metres."""
-    from .leader_reference import LeaderReference
-
-    ref = LeaderReference.from_config(leader_cfg["reference"], "leader.reference")
+def leader_reference_path(ref: "LeaderReference", duration_s: float, step_s: float = 0.1) -> np.ndarray:
+    """ξ_d(t) of the leader reference ``ref`` for t in [0, duration_s] [s] every ``step_s`` [s]: shape (N, 3), metres."""
     n = max(int(math.ceil(duration_s / step_s)), 1)
     return np.array([ref.sample(duration_s * i / n).position for i in range(n + 1)])
 

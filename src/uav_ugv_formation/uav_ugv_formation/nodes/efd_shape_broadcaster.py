@@ -60,7 +60,6 @@ from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, Trac
 
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, ShapeBroadcasterCore
 from ..core.metrics import table2
-from ..core.quadrotor import leader_from_config
 from ..core.sim import run_summary
 from ..ros import topics
 from ..ros.checks import odometry_problem
@@ -87,8 +86,8 @@ class ShapeBroadcaster(GraphNode):
         self.linger = float(self.get_parameter("linger_s").value)
         sc = self.sc
         self.clock = StepClock(sc.dt)
-        l0 = leader_from_config(sc.leader, sc.dt).state       # the hover point, as in the batch simulator
-        self.core = ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi))
+        hover = sc.leader.hover_point                         # where the leader starts, as in the batch simulator
+        self.core = ShapeBroadcasterCore(sc, hover[:2], float(hover[3]))
         self.ipf_terms = ipf_term_msgs(self.core.ipf.terms())     # constant: built once
         self.names = list(sc.robot_names)
         self.errors: dict[str, dict[int, tuple[float, float]]] = {n: {} for n in self.names}

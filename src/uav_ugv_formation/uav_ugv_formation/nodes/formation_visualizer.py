@@ -101,7 +101,7 @@ class FormationVisualizer(GraphNode):
         self.n_curve = int(self.get_parameter("curve_points").value)
         self.cells = int(self.get_parameter("zero_set_cells").value)
         self.linger = float(self.get_parameter("linger_s").value)
-        self.path = viz.leader_reference_path(sc.leader, sc.tvf_duration_s)
+        self.path = viz.leader_reference_path(sc.leader.reference, sc.tvf_duration_s)
         # recorded: the writers keep RECORD_DEPTH_STEPS steps for a stalled recorder (ros/qos.py); /tf
         # carries one message per robot and one for the leader per step, markers one per marker period
         self.tf_pub = self.create_publisher(TFMessage, topics.TF, recorded_qos(len(self.names) + 1))

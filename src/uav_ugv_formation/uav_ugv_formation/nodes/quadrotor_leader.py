@@ -41,15 +41,13 @@ not step-for-step deterministic.
 """
 from __future__ import annotations
 
-import math
 import time
 
-import numpy as np
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
-from ..core.quadrotor import leader_from_config
+from ..core.leader import build_leader, remark_6_2_feedback, world_error
 from ..ros import recorder_gate, topics
 from ..ros.checks import shape_problem
 from ..ros.convert import StepClock, leader_msg, stamp_ns, time_msg
@@ -74,7 +72,7 @@ class QuadrotorLeaderNode(GraphNode):
         self.sent_at = 0
         sc = self.sc
         self.clock = StepClock(sc.dt)
-        self.leader = leader_from_config(sc.leader, sc.dt)
+        self.leader = build_leader(sc.leader, sc.dt)
         self.k = 0                      # step of self.leader.state
         self.stepped = False            # has this process advanced the leader yet (restart detection)
         self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, RECORDED_QOS)
@@ -83,8 +81,7 @@ class QuadrotorLeaderNode(GraphNode):
                   trigger=True, check=shape_problem, reaction="not advancing on it"),
         ], self.step, timer=True, observe=self.observe)
         self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, CLOCK_QOS)
-        enabled = bool((sc.leader.get("remark_6_2") or {}).get("enabled", False))
-        self.feedback_on = bool(self.get_parameter("remark_6_2").value) or enabled
+        self.feedback_on = bool(self.get_parameter("remark_6_2").value) or sc.leader.remark_6_2.enabled
         self.errors: dict[str, tuple[float, float]] = {}
         if self.feedback_on:
             for n in sc.robot_names:
@@ -100,14 +97,10 @@ class QuadrotorLeaderNode(GraphNode):
         self.sent_k, self.sent_at = self.k, time.monotonic_ns()
 
     def feedback(self):
-        if not self.feedback_on or not self.errors:
-            return None
-        xi = np.sum([[ex * abs(ex), ey * abs(ey)] for ex, ey in self.errors.values()], axis=0)
-        return float(xi[0]), float(xi[1])
+        return remark_6_2_feedback(self.errors.values()) if self.feedback_on else None
 
     def on_tracking(self, msg: TrackingState) -> None:
-        c, s = math.cos(msg.pose.theta), math.sin(msg.pose.theta)
-        self.errors[msg.robot_name] = (c * msg.e_x - s * msg.e_y, s * msg.e_x + c * msg.e_y)
+        self.errors[msg.robot_name] = world_error(msg.e_x, msg.e_y, msg.pose.theta)
 
     def on_clock(self, msg: ClockMsg) -> None:
         if self.mode == "lockstep" and self.clock.step_of(msg.clock) == self.k and \

@@ -26,8 +26,8 @@ from uav_ugv_msgs.msg import WheelTorques
 
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE
-from ..core.sim import friction_models
 from ..core.torque import RobustTorqueController
+from ..core.ugv import friction_models
 from ..ros import topics
 from ..ros.checks import odometry_problem
 from ..ros.convert import StepClock, odometry_state, robot_from_namespace, wheel_torques_msg

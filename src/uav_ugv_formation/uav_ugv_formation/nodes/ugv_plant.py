@@ -77,7 +77,8 @@ from uav_ugv_msgs.msg import WheelTorques
 from ..core.command_gate import LATE_DUPLICATE, CommandGate
 from ..core.formation import PHASE_DONE
 from ..core.limits import MAX_SPEED, saturate_command, saturate_torques
-from ..core.sim import friction_models, make_plant, velocity_loops
+from ..core.sim import make_plant, velocity_loops
+from ..core.ugv import friction_models
 from ..core.status import ExitStatus
 from ..ros import topics
 from ..ros.checks import MAX_ABS_POSITION

@@ -1,0 +1,378 @@
+"""The scenario schema: every section of a scenario file as a typed dataclass (:mod:`schema`).
+
+One declaration per key: its type, default, unit, meaning and check (the table
+of ``docs/scenario.md`` is checked against it by ``test/test_scenario_schema.py``).
+Sections the maths takes as they are live beside their maths and carry the same
+metadata: ``leader.params`` :class:`quadrotor_model.QuadrotorParams`,
+``leader.gains`` :class:`quadrotor_pid.QuadrotorGains`, ``torque``
+:class:`torque.TorqueGains`, ``robots.params`` :class:`ugv.UGVParams`,
+``robots.limits`` :class:`limits.RobotLimits`, the gains of (24)/(31)
+:class:`KinematicGains`. Rules across keys are each section's ``_check``;
+what needs the maths (fitting the EFDs, the self-intersection of the curve,
+the load-time bounds of :mod:`bounds`, the deployment field) runs after, in
+:func:`scenario.load_scenario`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from .enums import CompareWith, Fallback, FieldMethod, LeaderModel, Parametrisation
+from .bounds import ros_name_problem
+from .certify import Workspace
+from .deployment import DeploymentParams
+from .errors import ScenarioError
+from .expr import Expression
+from .kinematic import KinematicGains
+from .leader_reference import DEFAULT_BLEND_S, LeaderReference
+from .limits import RobotLimits
+from .quadrotor_model import QuadrotorParams
+from .quadrotor_pid import QuadrotorGains
+from .schema import key, load
+from .torque import TorqueGains
+from .ugv import UGVParams
+from .validate import check_keys, number
+
+
+def _expression(value: Any, k: str) -> Expression:
+    return Expression(value, k)
+
+
+def _reference(value: Any, k: str) -> LeaderReference:
+    return LeaderReference.from_spec(load(ReferenceSpec, value, k))
+
+
+# ----------------------------------------------------------------------------- leader.reference
+_AXES = ("x", "y", "z", "psi")
+
+
+@dataclass(frozen=True)
+class PieceSpec:
+    """One piece of ``leader.reference.pieces``: expressions in Task-2 time t, valid up to ``until``."""
+
+    until: float = key(unit="s", doc="end of the piece (Task-2 time)")
+    x: Expression = key(unit="m", doc="x_q,r(t)", parse=_expression)
+    y: Expression = key(unit="m", doc="y_q,r(t)", parse=_expression)
+    z: Expression = key(unit="m", doc="z_q,r(t)", parse=_expression)
+    psi: Expression = key(unit="rad", doc="ψ_q,r(t), unwrapped", parse=_expression)
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """``leader.reference``: the pieces of Table 1/3 and the widths of the C² blends (:mod:`leader_reference`)."""
+
+    pieces: tuple[PieceSpec, ...] = key(doc="list of {until, x, y, z, psi}")
+    blend_s: float = key(DEFAULT_BLEND_S, "s", "width of the blend at each join", positive=True)
+    start_blend_s: Optional[float] = key(None, "s", "width of the start-from-hover window (default blend_s)",
+                                         positive=True)
+    hold_blend_s: Optional[float] = key(None, "s", "width of the final-hold window (default blend_s)", positive=True)
+
+    @property
+    def start(self) -> float:
+        return self.blend_s if self.start_blend_s is None else self.start_blend_s
+
+    @property
+    def hold(self) -> float:
+        return self.blend_s if self.hold_blend_s is None else self.hold_blend_s
+
+    def _check(self, k: str) -> None:
+        """until increases from 0, every piece covers its blend windows, every expression is finite at its ends."""
+        if not self.pieces:
+            raise ScenarioError(f"{k}.pieces", "expected a non-empty list of pieces")
+        previous, last = 0.0, len(self.pieces) - 1
+        for i, piece in enumerate(self.pieces):
+            pkey = f"{k}.pieces[{i}].until"
+            if piece.until <= previous:
+                raise ScenarioError(pkey, f"must be > {previous:g} (until must increase from 0)")
+            before = self.start if i == 0 else 0.5 * self.blend_s
+            after = 0.5 * (self.hold if i == last else self.blend_s)
+            if piece.until - previous < before + after - 1e-12:
+                raise ScenarioError(pkey, f"piece shorter ({piece.until - previous:g} s) than its "
+                                          f"blend windows need ({before + after:g} s)")
+            previous = piece.until
+        for i, piece in enumerate(self.pieces):
+            start = 0.0 if i == 0 else self.pieces[i - 1].until
+            for a in _AXES:
+                e = getattr(piece, a)
+                for t in (start, piece.until, start - 0.5 * self.blend_s, piece.until + 0.5 * self.blend_s):
+                    if not math.isfinite(e(max(t, 0.0))):
+                        raise ScenarioError(f"{k}.pieces[{i}].{a}", f"not finite at t={t:g}")
+
+
+# ----------------------------------------------------------------------------- leader
+@dataclass(frozen=True)
+class RemarkSixTwo:
+    """``leader.remark_6_2``: the formation-error feedback of Remark 6.2 (:mod:`leader`)."""
+
+    enabled: bool = key(False, "", "shift the leader's x/y position errors by the robots' errors")
+    gain: float = key(0.05, "1/m", "k of the shift −k xi", nonneg=True)
+    max_correction: float = key(0.5, "m", "clip of the shift", nonneg=True)
+
+
+_QUADROTOR_ONLY = ("params", "gains", "remark_6_2", "substeps")
+
+
+@dataclass(frozen=True)
+class LeaderSpec:
+    """``leader``: the leader model and its reference (Tables 1, 3)."""
+
+    reference: LeaderReference = key(unit="", doc="the reference trajectory (pieces, blends)", parse=_reference,
+                                     section=ReferenceSpec)
+    model: LeaderModel = key(LeaderModel.QUADROTOR, "", "quadrotor (6)-(9) with (47)-(48), or virtual (Sec. 7.2)")
+    params: QuadrotorParams = key(factory=QuadrotorParams, doc="quadrotor parameters")
+    gains: QuadrotorGains = key(factory=QuadrotorGains, doc="PID gains and limits")
+    remark_6_2: RemarkSixTwo = key(factory=RemarkSixTwo, doc="formation-error feedback (off)")
+    substeps: int = key(5, "", "RK4 sub-steps per dt", lo=1)
+
+    @staticmethod
+    def _check_raw(cfg: Any, k: str) -> None:
+        if cfg.get("model") == LeaderModel.VIRTUAL.value:
+            for name in _QUADROTOR_ONLY:
+                if name in cfg:
+                    raise ScenarioError(f"{k}.{name}", "only meaningful with model: quadrotor")
+
+    @property
+    def hover_point(self):
+        """(x, y, z, ψ) [m, m, m, rad] where the leader hovers during Task 1: the reference at t = 0."""
+        return self.reference.hover_point
+
+
+# ----------------------------------------------------------------------------- shape
+@dataclass(frozen=True)
+class EfdSpec:
+    """``shape.efd``: the EFD vectors of (1), n_h numbers each [m]."""
+
+    A: tuple[float, ...] = key(unit="m", doc="a_n")
+    B: tuple[float, ...] = key(unit="m", doc="b_n")
+    C: tuple[float, ...] = key(unit="m", doc="c_n")
+    D: tuple[float, ...] = key(unit="m", doc="d_n")
+
+
+@dataclass(frozen=True)
+class TimeVariationSpec:
+    """``shape.time_variation``: expressions in t added to the EFD vectors in Task 2 (3) [m]."""
+
+    A: Optional[tuple[Expression, ...]] = key(None, "m", "added to A")
+    B: Optional[tuple[Expression, ...]] = key(None, "m", "added to B")
+    C: Optional[tuple[Expression, ...]] = key(None, "m", "added to C")
+    D: Optional[tuple[Expression, ...]] = key(None, "m", "added to D")
+
+    def given(self) -> dict[str, tuple[Expression, ...]]:
+        return {k: v for k in "ABCD" if (v := getattr(self, k)) is not None}
+
+
+def _time_variation(value: Any, k: str) -> TimeVariationSpec:
+    cfg = check_keys(value, k, "ABCD", none_ok=True)
+    out = {}
+    for letter, exprs in cfg.items():
+        sub = f"{k}.{letter}"
+        if not isinstance(exprs, (list, tuple)):
+            raise ScenarioError(sub, "expected a list of expressions in t")
+        out[letter] = tuple(Expression(e, f"{sub}[{i}]") for i, e in enumerate(exprs))
+    return TimeVariationSpec(**out)
+
+
+@dataclass(frozen=True)
+class IpfSpec:
+    """``shape.ipf``: the deployment field (:mod:`field`)."""
+
+    method: FieldMethod = key(FieldMethod.AUTO, "", "exact, fit, auto or signed_distance")
+    degree: Optional[int] = key(None, "", "IPF degree (default 2·n_h)", lo=1)
+    max_degree: int = key(16, "", "highest degree fit tries", lo=2, hi=24)
+    certify: bool = key(True, "", "certify each candidate over the workspace")
+    fallback: Fallback = key(Fallback.NONE, "", "none or signed_distance")
+    band_m: Optional[float] = key(None, "m", "half-width of the unchecked band (default auto)", positive=True)
+    samples: float = key(400, "", "curve samples of the exact IPF", positive=True)
+    max_curve_distance_m: float = key(0.01, "m", "largest curve-to-zero-set distance", positive=True)
+
+
+@dataclass(frozen=True)
+class ShapeSection:
+    """``shape``: the formation curve as EFDs about the leader (25), given or fitted (2)."""
+
+    n_h: int = key(unit="", doc="number of harmonics", lo=1)
+    efd: Optional[EfdSpec] = key(None, "m", "the EFD vectors (one of efd, points_file)")
+    points_file: Optional[str] = key(None, "", "CSV contour relative to the YAML file (one of efd, points_file)")
+    parametrisation: Parametrisation = key(Parametrisation.ARCLENGTH, "", "arclength or index")
+    samples: Optional[float] = key(None, "", "samples M_s of the transform", positive=True)
+    time_variation: TimeVariationSpec = key(factory=TimeVariationSpec, doc="Task-2 variation (3)",
+                                            parse=_time_variation, section=TimeVariationSpec)
+    ipf: IpfSpec = key(factory=IpfSpec, doc="the deployment field")
+
+    def _check(self, k: str) -> None:
+        n = self.n_h
+        if (self.efd is None) == (self.points_file is None):
+            raise ScenarioError("shape", "give exactly one of 'efd' or 'points_file'")
+        if self.efd is not None:
+            for letter in "ABCD":
+                got = len(getattr(self.efd, letter))
+                if got != n:
+                    raise ScenarioError(f"shape.efd.{letter}", f"expected {n} values, got {got}")
+        if self.samples is not None and int(self.samples) <= 2 * n:
+            raise ScenarioError("shape.samples", f"needs more than 2·n_h = {2 * n} samples")
+        for letter, exprs in self.time_variation.given().items():
+            if len(exprs) != n:
+                raise ScenarioError(f"shape.time_variation.{letter}", f"expected a list of {n} expressions in t")
+
+
+# ----------------------------------------------------------------------------- robots
+@dataclass(frozen=True)
+class FrictionSpec:
+    """``robots.friction``: F = [δ·v·v_coef, (1−δ)·w·w_coef] (Sec. 7.1)."""
+
+    v: float = key(0.1, "N s/m", "linear coefficient", nonneg=True)
+    w: float = key(0.12, "N m s/rad", "angular coefficient", nonneg=True)
+
+
+def _poses(value: Any, k: str) -> tuple[tuple[float, float, float], ...]:
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ScenarioError(k, "expected a list of [x, y, theta]")
+    out = []
+    for i, p in enumerate(value):
+        sub = f"{k}[{i}]"
+        if not isinstance(p, (list, tuple)):
+            raise ScenarioError(sub, f"expected a list of numbers, got {p!r}")
+        if len(p) != 3:
+            raise ScenarioError(sub, f"expected 3 values, got {len(p)}")
+        out.append(tuple(number(v, f"{sub}[{c}]") for c, v in enumerate(p)))
+    return tuple(out)
+
+
+def _names(value: Any, k: str) -> tuple[str, ...]:
+    if not isinstance(value, (list, tuple)) or not all(isinstance(n, str) for n in value):
+        raise ScenarioError(k, "expected distinct names")
+    return tuple(value)
+
+
+@dataclass(frozen=True)
+class RobotsSection:
+    """``robots``: the UGVs, their model (11)-(13), friction, disturbance and limits."""
+
+    initial_poses: tuple[tuple[float, float, float], ...] = key(unit="m, m, rad", doc="[x, y, θ] per robot",
+                                                                  parse=_poses)
+    count: Optional[int] = key(None, "", "number of robots (default: of poses)", lo=1, hi=20)
+    names: Optional[tuple[str, ...]] = key(None, "", "ROS namespaces (default ugv1..N)", parse=_names)
+    params: UGVParams = key(factory=UGVParams, doc="eq. (13) parameters")
+    friction: FrictionSpec = key(factory=FrictionSpec, doc="friction model")
+    disturbance: bool = key(True, "", "the τ_d(t) of Sec. 7.1")
+    limits: RobotLimits = key(factory=RobotLimits, doc="command and torque saturation")
+    footprint_radius_m: Optional[float] = key(None, "m", "radius about the axle (default hypot(L_w, R_w))",
+                                              positive=True)
+
+    def _check(self, k: str) -> None:
+        n = len(self.initial_poses)
+        count = n if self.count is None else self.count
+        if n != count:
+            raise ScenarioError("robots.initial_poses", f"expected {count} poses (robots.count), got {n}")
+        if self.names is not None and (len(self.names) != count or len(set(self.names)) != count):
+            raise ScenarioError("robots.names", f"expected {count} distinct names")
+        for i, name in enumerate(self.robot_names):
+            problem = ros_name_problem(name)
+            if problem:
+                raise ScenarioError(f"robots.names[{i}]", f"{name!r} {problem}")
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        return self.names if self.names is not None else tuple(f"ugv{i + 1}" for i in range(len(self.initial_poses)))
+
+    @property
+    def footprint(self) -> float:
+        """The footprint radius [m]: the key, or hypot(L_w, R_w) (docs/scenario.md)."""
+        p = self.params
+        return math.hypot(p.L_w, p.R_w) if self.footprint_radius_m is None else self.footprint_radius_m
+
+
+# ----------------------------------------------------------------------------- deployment, tvf
+@dataclass(frozen=True)
+class FilterSpec:
+    """``deployment.filter``: the second-order low-pass of the particle path."""
+
+    omega: float = key(DeploymentParams.filter_omega, "rad/s", "ω", positive=True)
+    zeta: float = key(DeploymentParams.filter_zeta, "", "ζ", positive=True)
+
+
+def _workspace(cfg: Any, k: str) -> tuple[Optional[Workspace], Optional[float]]:
+    """``deployment.workspace``: {center, radius} (a disc), {x, y} (a box) or {margin_m} (the default disc, wider)."""
+    if cfg is None:
+        return None, None
+    check_keys(cfg, k, {"center", "radius", "x", "y", "margin_m"})
+    kinds = [name for name, keys in (("disc", ("center", "radius")), ("box", ("x", "y")), ("margin", ("margin_m",)))
+             if any(x in cfg for x in keys)]
+    if len(kinds) != 1:
+        raise ScenarioError(k, "give {center, radius} (a disc), {x, y} (a box) or {margin_m}")
+    if kinds[0] == "margin":
+        return None, number(cfg["margin_m"], f"{k}.margin_m", nonneg=True)
+    pair = tuple[float, float]
+    from .schema import KeyInfo, convert
+    if kinds[0] == "disc":
+        check_keys(cfg, k, {"center", "radius"}, {"center", "radius"})
+        c = convert(cfg["center"], pair, KeyInfo(), f"{k}.center")
+        return Workspace.disc(c, number(cfg["radius"], f"{k}.radius", positive=True)), None
+    check_keys(cfg, k, {"x", "y"}, {"x", "y"})
+    x = convert(cfg["x"], pair, KeyInfo(), f"{k}.x")
+    y = convert(cfg["y"], pair, KeyInfo(), f"{k}.y")
+    if not (x[0] < x[1] and y[0] < y[1]):
+        raise ScenarioError(k, f"needs x[0] < x[1] and y[0] < y[1], got x {list(x)}, y {list(y)}")
+    return Workspace.box(x[0], x[1], y[0], y[1]), None
+
+
+@dataclass(frozen=True)
+class DeploymentSection:
+    """``deployment``: Task 1, (16)-(24)."""
+
+    gains: KinematicGains = key(doc="gains of (24)")
+    lambda1: float = key(unit="1/s", doc="λ₁ of (19)", positive=True)
+    tolerance_m: float = key(unit="m", doc="Task 2 starts when every robot is this close to the curve", positive=True)
+    time_limit_s: float = key(unit="s", doc="... or after this long", positive=True)
+    filter: FilterSpec = key(factory=FilterSpec, doc="path filter")
+    force_max: float = key(DeploymentParams.force_max, "m/s", "bound on the virtual force (22)", positive=True)
+    grad_eps: float = key(DeploymentParams.grad_eps, "", "ε of 1/(‖∇H‖² + ε²), relative", positive=True)
+    workspace: tuple[Optional[Workspace], Optional[float]] = key(
+        (None, None), "m", "region the field is certified over (default auto)", parse=_workspace)
+    allow_partial: bool = key(False, "", "a run ending Task 1 with robots off the curve exits 0")
+
+    def params(self) -> DeploymentParams:
+        return DeploymentParams(lambda1=self.lambda1, filter_omega=self.filter.omega, filter_zeta=self.filter.zeta,
+                                force_max=self.force_max, grad_eps=self.grad_eps)
+
+
+@dataclass(frozen=True)
+class TvfSection:
+    """``tvf``: Task 2, (25)-(33)."""
+
+    duration_s: float = key(unit="s", doc="length of Task 2 (0: deployment only)", nonneg=True)
+    gains: KinematicGains = key(doc="gains of (31)")
+    max_error_m: Optional[float] = key(None, "m", "Task-2 error bound (default sqrt(area/π))", positive=True)
+
+
+@dataclass(frozen=True)
+class Case1Section:
+    """``case1``: the Case 1 velocity servo τ = B⁻¹ M K_s (v_c − v)."""
+
+    servo_gain: Optional[tuple[float, float]] = key(None, "1/s", "K_s (default torque.K4)", positive=True)
+
+
+# ----------------------------------------------------------------------------- the file
+@dataclass(frozen=True)
+class ScenarioFile:
+    """A scenario file's top level (docs/scenario.md)."""
+
+    dt: float = key(unit="s", doc="control period", positive=True)
+    shape: ShapeSection = key(doc="the formation curve")
+    leader: LeaderSpec = key(doc="the leader")
+    robots: RobotsSection = key(doc="the UGVs")
+    deployment: DeploymentSection = key(doc="Task 1")
+    tvf: TvfSection = key(doc="Task 2")
+    name: Optional[str] = key(None, "", "run name (default: file stem)")
+    description: str = key("", "", "free text")
+    case: int = key(2, "", "1: velocity servo, 2: robust torque loop (45)", lo=1, hi=2, message="must be 1 or 2")
+    seed: int = key(0, "", "seed of the per-robot δ_j")
+    compare_with: CompareWith = key(CompareWith.NONE, "", "table2: print the paper's Table 2 beside ours")
+    torque: TorqueGains = key(factory=TorqueGains, doc="the Case 2 torque loop (45)")
+    case1: Case1Section = key(factory=Case1Section, doc="the Case 1 servo")
+
+
+__all__ = ["ScenarioFile", "LeaderSpec", "RemarkSixTwo", "ShapeSection", "EfdSpec", "TimeVariationSpec", "IpfSpec",
+           "RobotsSection", "FrictionSpec", "DeploymentSection", "FilterSpec", "KinematicGains", "TvfSection",
+           "Case1Section", "ReferenceSpec", "PieceSpec"]
