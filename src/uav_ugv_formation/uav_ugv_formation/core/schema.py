@@ -189,7 +189,8 @@ def load(cls: type[T], cfg: Any, k: str, base: Optional[T] = None) -> T:
         if f.name not in cfg:
             continue
         sub = f"{k}.{f.name}" if k else f.name
-        inner = getattr(base, f.name) if base is not None else None
+        inner = getattr(base, f.name) if base is not None else default_of(f)
+        inner = None if inner is MISSING else inner
         values[f.name] = convert(cfg[f.name], hints[f.name], info(f), sub, inner)
     obj = dataclasses.replace(base, **values) if base is not None else cls(**values)
     check = getattr(obj, "_check", None)

@@ -193,7 +193,7 @@ class ShapeSection:
 
     n_h: int = key(unit="", doc="number of harmonics", lo=1)
     efd: Optional[EfdSpec] = key(None, "m", "the EFD vectors (one of efd, points_file)")
-    points_file: Optional[str] = key(None, "", "CSV contour relative to the YAML file (one of efd, points_file)")
+    points_file: Optional[str] = key(None, "m", "CSV contour relative to the YAML file (one of efd, points_file)")
     parametrisation: Parametrisation = key(Parametrisation.ARCLENGTH, "", "arclength or index")
     samples: Optional[float] = key(None, "", "samples M_s of the transform", positive=True)
     time_variation: TimeVariationSpec = key(factory=TimeVariationSpec, doc="Task-2 variation (3)",

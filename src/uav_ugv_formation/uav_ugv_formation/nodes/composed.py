@@ -19,6 +19,7 @@ import sys
 from functools import partial
 from typing import Callable, Optional
 
+from ..core.enums import Mode
 from ..core.errors import ScenarioError
 from ..core.scenario import load_scenario
 from ..ros.node_base import GraphNode, run_many
@@ -67,7 +68,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="composed", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", required=True)
     ap.add_argument("--case", type=int, default=0)
-    ap.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    ap.add_argument("--mode", default=Mode.LOCKSTEP.value, choices=[m.value for m in Mode])
     ap.add_argument("-p", dest="params", action="append", default=[], metavar="NAME:=VALUE")
     ap.add_argument("nodes", nargs="+")
     args = ap.parse_args(argv if argv is not None else sys.argv[1:])

@@ -66,6 +66,7 @@ from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, Trac
 from visualization_msgs.msg import MarkerArray
 
 from ..core import viz
+from ..core.enums import Mode
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..ros import markers as mk
@@ -191,11 +192,11 @@ class FormationVisualizer(GraphNode):
             return
         steps = {self.clock.step_of(t.header.stamp) for t in self.tracking.values()}
         k = min(steps)
-        on_grid = k % self.marker_steps == 0 if self.mode == "lockstep" else k >= self.next_marker
+        on_grid = k % self.marker_steps == 0 if self.mode == Mode.LOCKSTEP else k >= self.next_marker
         if len(steps) == 1 and on_grid and k >= self.next_marker:     # every robot's state of step k is in
             # lockstep: only from the shape and leader state of that very step (a visualizer that fell
             # behind and lost them skips this marker period); realtime: the newest ones
-            if self.mode != "lockstep" or (k in self.shapes and k in self.leaders):
+            if self.mode != Mode.LOCKSTEP or (k in self.shapes and k in self.leaders):
                 self.publish_markers(k)
             self.next_marker = (k // self.marker_steps + 1) * self.marker_steps
 

@@ -46,6 +46,7 @@ import time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
+from ..core.enums import Mode
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..core.leader import build_leader, remark_6_2_feedback, world_error
 from ..ros import recorder_gate, topics
@@ -77,7 +78,7 @@ class QuadrotorLeaderNode(GraphNode):
         self.stepped = False            # has this process advanced the leader yet (restart detection)
         self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
-            Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, required=self.mode == "lockstep",
+            Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, required=self.mode == Mode.LOCKSTEP,
                   trigger=True, check=shape_problem, reaction="not advancing on it"),
         ], self.step, timer=True, observe=self.observe)
         self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, CLOCK_QOS)
@@ -87,7 +88,7 @@ class QuadrotorLeaderNode(GraphNode):
             for n in sc.robot_names:
                 self.create_subscription(TrackingState, topics.robot_topic(n, topics.TRACKING),
                                          self.on_tracking, CONTROL_QOS)
-        self.gate = recorder_gate.declare(self) if self.mode == "realtime" else None
+        self.gate = recorder_gate.declare(self) if self.mode == Mode.REALTIME else None
 
     def state_msg(self) -> LeaderStateMsg:
         return leader_msg(self.clock.stamp(self.k), self.frame, self.leader.state)
@@ -103,7 +104,7 @@ class QuadrotorLeaderNode(GraphNode):
         self.errors[msg.robot_name] = world_error(msg.e_x, msg.e_y, msg.pose.theta)
 
     def on_clock(self, msg: ClockMsg) -> None:
-        if self.mode == "lockstep" and self.clock.step_of(msg.clock) == self.k and \
+        if self.mode == Mode.LOCKSTEP and self.clock.step_of(msg.clock) == self.k and \
                 (self.sent_k != self.k or time.monotonic_ns() - self.sent_at >= self.resend_ns):
             self.publish_state()
 

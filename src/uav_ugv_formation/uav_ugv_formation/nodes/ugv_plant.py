@@ -74,6 +74,7 @@ from std_msgs.msg import Bool, String, UInt8
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import WheelTorques
 
+from ..core.enums import Mode
 from ..core.command_gate import LATE_DUPLICATE, CommandGate
 from ..core.formation import PHASE_DONE
 from ..core.limits import MAX_SPEED, saturate_command, saturate_torques
@@ -118,7 +119,7 @@ class UgvPlant(GraphNode):
                 from ..core.errors import ScenarioError
                 raise ScenarioError(p, f"parameter '{p}' must be a number of seconds in [0, 3600), got {v!r}")
             ages[p] = int(float(v) * 1e9)
-        self.gate = CommandGate(len(self.names), self.clock.dt_ns, self.mode == "lockstep",
+        self.gate = CommandGate(len(self.names), self.clock.dt_ns, self.mode == Mode.LOCKSTEP,
                                 ages["command_max_age_s"], ages["command_max_future_s"])
         self.stale_robots: set[int] = set()                  # robots currently held at zero (no fresh command)
         self.diverged: list[str] = []
@@ -189,7 +190,7 @@ class UgvPlant(GraphNode):
         self.started = True
         self.wall0 = time.monotonic()
         self.step_started = time.monotonic()
-        if self.mode == "lockstep":
+        if self.mode == Mode.LOCKSTEP:
             self.create_timer(0.05, self.on_watchdog, clock=self.wall)
         else:
             self.create_timer(self.sc.dt, self.on_realtime_tick, clock=self.wall)
@@ -217,7 +218,7 @@ class UgvPlant(GraphNode):
                 self.throttled(f"{j}:{reason}", f"{topic}: {reason} command refused (stamp {stamp * 1e-9:.3f} s, "
                                                 f"plant at {now * 1e-9:.3f} s, value {value.tolist()})")
             return
-        if self.mode == "realtime":
+        if self.mode == Mode.REALTIME:
             return
         self.received.setdefault(self.k, set()).add(j)
         if self.step_complete(self.k):
@@ -234,7 +235,7 @@ class UgvPlant(GraphNode):
         self.estopped.add(j)
         self.plant.state[j, 3:5] = 0.0
         self.get_logger().warning(f"estop: {self.names[j]} braked to zero velocity at step {self.k} (latched)")
-        if self.started and not self.done and self.mode == "lockstep":
+        if self.started and not self.done and self.mode == Mode.LOCKSTEP:
             if self.step_complete(self.k):
                 self.advance()
             else:
