@@ -46,13 +46,14 @@ import numpy as np
 
 from .certify import Certificate, OrbitSpec, Workspace, certify_ipf, curve_reach, zero_set_deviation
 from .efd import EFD
+from .enums import Fallback, FieldMethod
 from .errors import ScenarioError
 from .ipf import IPF, fit_ipf, monomial_exponents
 from .ipf_fit import fit_ipf_distance
 from .projection import CurveProjector
 
-METHODS = ("auto", "exact", "fit", "signed_distance")
-FALLBACKS = ("none", "signed_distance")
+METHODS = tuple(m.value for m in FieldMethod)      # shape.ipf.method
+FALLBACKS = tuple(m.value for m in Fallback)       # shape.ipf.fallback
 FIT_CURVE_WEIGHTS = (1.0e4, 1.0e5)
 
 
@@ -136,10 +137,10 @@ def field_from_descriptor(desc: FieldDescriptor, curve: EFD) -> Any:
 class FieldSettings:
     """The ``shape.ipf.*`` keys and the deployment data the certificate needs (docs/scenario.md)."""
 
-    method: str = "auto"
+    method: FieldMethod = FieldMethod.AUTO
     degree: Optional[int] = None          # exact: its degree (default 2 n_h); fit: the one degree to fit
     max_degree: int = 16
-    fallback: str = "none"
+    fallback: Fallback = Fallback.NONE
     certify: bool = True
     band_m: Optional[float] = None
     samples: int = 400
@@ -248,7 +249,7 @@ def _build(curve: EFD, st: FieldSettings, starts: np.ndarray, orbits: Optional[O
     pr = CurveProjector(curve)
     ws = st.workspace or Workspace.around(curve, starts, st.workspace_margin_m)
     band = float(st.band_m) if st.band_m is not None else default_band(curve, st.max_curve_distance_m)
-    if st.method == "signed_distance":
+    if st.method == FieldMethod.SIGNED_DISTANCE:
         return FieldChoice(SignedDistanceField(pr), "signed_distance", ws, band, None)
     attempts: list[Attempt] = []
     certs: list[tuple[Attempt, Optional[Certificate]]] = []
@@ -278,7 +279,7 @@ def _build(curve: EFD, st: FieldSettings, starts: np.ndarray, orbits: Optional[O
         if cert.certified:
             cert.zero_set_deviation_m = dev
             return FieldChoice(ipf, method, ws, band, cert, attempts)
-    if st.fallback == "signed_distance":
+    if st.fallback == Fallback.SIGNED_DISTANCE:
         why = _why_not(attempts)
         choice = FieldChoice(SignedDistanceField(pr), "signed_distance", ws, band, None, attempts, fallback_used=True)
         choice.log.append(f"no IPF certifies ({why}): using shape.ipf.fallback signed_distance")

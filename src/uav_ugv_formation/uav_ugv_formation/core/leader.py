@@ -3,7 +3,7 @@
 :class:`QuadrotorLeader` integrates :mod:`quadrotor_model` under the cascade of
 :mod:`quadrotor_pid` (47)-(48); :class:`VirtualLeader` is its reference exactly
 (Sec. 7.2). :func:`build_leader` makes the one a scenario's typed ``leader``
-section (:class:`sections.LeaderSpec`) names.
+section (:class:`leader_spec.LeaderSpec`) names.
 
 Remark 6.2 (optional, off by default): the UGV formation error
 (xi_x, xi_y) shifts the x/y position errors, e_x = x_r - x - k xi_x (clamped
@@ -34,7 +34,7 @@ from .quadrotor_model import QuadrotorParams, rk4_step, rotor_speed_mix, state_d
 from .quadrotor_pid import PID_AXES, Pid, QuadrotorGains
 
 if TYPE_CHECKING:
-    from .sections import LeaderSpec
+    from .leader_spec import LeaderSpec
 
 
 # -------------------------------------------------------------------- state
@@ -264,7 +264,7 @@ Leader = Union[QuadrotorLeader, VirtualLeader]
 
 def build_leader(spec: "LeaderSpec", dt: float) -> Leader:
     """The leader of a typed ``leader`` section (model: quadrotor | virtual), hovering at the reference's t = 0."""
-    from .sections import LeaderModel
+    from .enums import LeaderModel
     if spec.model is LeaderModel.VIRTUAL:
         return VirtualLeader(spec.reference, dt)
     fb = spec.remark_6_2
@@ -273,7 +273,8 @@ def build_leader(spec: "LeaderSpec", dt: float) -> Leader:
 
 
 def leader_from_config(cfg: Mapping, dt: float, key: str = "leader") -> Leader:
-    """The leader of a raw ``leader:`` mapping: :class:`sections.LeaderSpec` validates it, then :func:`build_leader`."""
+    """The leader of a raw ``leader:`` mapping (tests, tools): :class:`leader_spec.LeaderSpec` validates it,
+    :func:`build_leader` builds it."""
     from .schema import load
-    from .sections import LeaderSpec
+    from .leader_spec import LeaderSpec
     return build_leader(load(LeaderSpec, cfg, key), dt)

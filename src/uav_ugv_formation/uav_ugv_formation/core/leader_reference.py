@@ -96,7 +96,7 @@ from .errors import ScenarioError
 from .expr import Expression
 
 if TYPE_CHECKING:
-    from .sections import ReferenceSpec
+    from .leader_spec import ReferenceSpec
 
 DEFAULT_BLEND_S = 1.0
 
@@ -174,15 +174,15 @@ class LeaderReference:
     # ------------------------------------------------------------------ config
     @classmethod
     def from_spec(cls, spec: "ReferenceSpec") -> "LeaderReference":
-        """The reference of a typed ``leader.reference`` section (:class:`sections.ReferenceSpec`, validated)."""
+        """The reference of a typed ``leader.reference`` section (:class:`leader_spec.ReferenceSpec`, validated)."""
         pieces = [_Piece(p.until, (p.x, p.y, p.z, p.psi)) for p in spec.pieces]
         return cls(pieces, spec.blend_s, spec.start, spec.hold)
 
     @classmethod
     def from_config(cls, cfg: Mapping, key: str = "leader.reference") -> "LeaderReference":
-        """The reference of a raw ``reference:`` mapping, validated by :class:`sections.ReferenceSpec`."""
+        """The reference of a raw ``reference:`` mapping, validated by :class:`leader_spec.ReferenceSpec`."""
         from .schema import load
-        from .sections import ReferenceSpec
+        from .leader_spec import ReferenceSpec
         return cls.from_spec(load(ReferenceSpec, cfg, key))
 
     # ---------------------------------------------------------------- queries

@@ -3,7 +3,7 @@
 * :mod:`quadrotor_model`: the model (6)-(9), its parameters, RK4;
 * :mod:`quadrotor_pid`: the cascaded PID of Fig. 10, (47)-(48), its gains;
 * :mod:`leader`: the leaders (quadrotor, virtual), Remark 6.2's feedback, :func:`leader.build_leader`;
-* :mod:`sections`: the scenario's ``leader`` section (:class:`sections.LeaderSpec`), validated at load.
+* :mod:`leader_spec`: the scenario's ``leader`` section (:class:`leader_spec.LeaderSpec`), validated at load.
 """
 from __future__ import annotations
 

@@ -118,35 +118,51 @@ def _tuple(value: Any, args: tuple, meta: KeyInfo, k: str, base: Any) -> tuple:
                  for i, v in enumerate(value))
 
 
+def _bool(value: Any, meta: KeyInfo, k: str) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(k, f"must be true or false, got {value!r}")
+    return value
+
+
+def _int(value: Any, meta: KeyInfo, k: str) -> int:
+    what = meta.message or "must be an integer" + _int_range(meta)
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(k, f"{what}, got {value!r}")
+    _range(value, dataclasses.replace(meta, message=what), k, "an integer")
+    return value
+
+
+def _float(value: Any, meta: KeyInfo, k: str) -> float:
+    x = number(value, k, positive=meta.positive, nonneg=meta.nonneg, allow_inf=meta.allow_inf)
+    _range(x, meta, k, "a number")
+    return x
+
+
+def _str(value: Any, meta: KeyInfo, k: str) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(k, f"expected a string, got {value!r}")
+    return value
+
+
+_SCALARS: dict[type, Callable[[Any, KeyInfo, str], Any]] = {bool: _bool, int: _int, float: _float, str: _str}
+
+
 def convert(value: Any, tp: Any, meta: KeyInfo, k: str, base: Any = None) -> Any:
-    """``value`` of key ``k`` as the annotation ``tp`` says (module doc); ScenarioError naming ``k``."""
+    """``value`` of key ``k`` as the annotation ``tp`` says (module doc); ScenarioError naming ``k``.
+
+    ``base``: for a nested section, the instance whose values its absent keys keep.
+    """
     if meta.parse is not None:
         return meta.parse(value, k)
     opt, tp = _optional(tp)
     if value is None and opt:
         return None
     if dataclasses.is_dataclass(tp):
-        return load(tp, value, k, base=base if base is not None else None)
+        return load(tp, value, k, base=base)
     if isinstance(tp, type) and issubclass(tp, enum.Enum):
         return _enum(value, tp, k)
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ScenarioError(k, f"must be true or false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(k, f"{meta.message or 'must be an integer' + _int_range(meta)}, got {value!r}")
-        _range(value, dataclasses.replace(meta, message=meta.message or f"must be an integer{_int_range(meta)}"),
-               k, "an integer")
-        return value
-    if tp is float:
-        x = number(value, k, positive=meta.positive, nonneg=meta.nonneg, allow_inf=meta.allow_inf)
-        _range(x, meta, k, "a number")
-        return x
-    if tp is str:
-        if not isinstance(value, str):
-            raise ScenarioError(k, f"expected a string, got {value!r}")
-        return value
+    if tp in _SCALARS:
+        return _SCALARS[tp](value, meta, k)
     if typing.get_origin(tp) is tuple:
         return _tuple(value, typing.get_args(tp), meta, k, base)
     raise TypeError(f"schema: no converter for {tp!r} ({k})")

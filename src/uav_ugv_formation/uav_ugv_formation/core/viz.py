@@ -176,7 +176,7 @@ def error_vector(pose: Sequence[float], reference: Sequence[float]) -> np.ndarra
 
 
 def leader_reference_path(ref: "LeaderReference", duration_s: float, step_s: float = 0.1) -> np.ndarray:
-    """ξ_d(t) of the leader reference ``ref`` for t in [0, duration_s] [s] every ``step_s`` [s]: shape (N, 3), metres."""
+    """ξ_d(t) of the leader reference ``ref`` for t in [0, duration_s] [s] every ``step_s`` [s]: shape (N, 3) [m]."""
     n = max(int(math.ceil(duration_s / step_s)), 1)
     return np.array([ref.sample(duration_s * i / n).position for i in range(n + 1)])
 
