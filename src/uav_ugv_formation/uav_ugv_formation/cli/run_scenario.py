@@ -119,6 +119,7 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ..core import status as _status
+from ..core.enums import Mode, RobotsKind
 from ..core.errors import ScenarioError
 from ..core.status import ExitStatus, most_severe, summary_verdict
 from ..bag.reader import BagError, count_messages, integrity, open_bag
@@ -171,7 +172,7 @@ class Options:
     config: Path
     case: Optional[int] = None
     out: Optional[Path] = None
-    mode: str = "lockstep"
+    mode: Mode = Mode.LOCKSTEP
     compose: str = "auto"
     record: bool = True
     quiet: bool = False
@@ -180,7 +181,7 @@ class Options:
     startup_s: float = 120.0
     exit_s: float = 30.0
     kill_after_s: float = 5.0
-    robots: str = "sim"
+    robots: RobotsKind = RobotsKind.SIM
     hosts: str = ""
     base_port: int = 0
     sid_file: str = ""
@@ -198,11 +199,11 @@ def parse_args(argv: Sequence[str]) -> Options:
     ap.add_argument("config")
     ap.add_argument("--case", choices=("1", "2"))
     ap.add_argument("--out")
-    ap.add_argument("--mode", choices=("lockstep", "realtime"))     # default: lockstep; realtime with --robots
+    ap.add_argument("--mode", choices=[m.value for m in Mode])     # default: lockstep; realtime with --robots
     ap.add_argument("--compose", choices=("auto", "none", "robot", "all"), default="auto")
     ap.add_argument("--no-record", action="store_true")
     ap.add_argument("--quiet", action="store_true")
-    ap.add_argument("--robots", choices=("sim", "rest-emulator", "rest"), default="sim")
+    ap.add_argument("--robots", choices=[r.value for r in RobotsKind], default=RobotsKind.SIM.value)
     ap.add_argument("--hosts", default="")
     ap.add_argument("--base-port", type=_port, default=0)
     ap.add_argument("--sid-file", default="")
@@ -219,19 +220,19 @@ def parse_args(argv: Sequence[str]) -> Options:
     if not config.is_file():
         raise UsageError(f"CONFIG: no such scenario file {a.config!r}")
     _check_robot_options(a)
-    if a.robots != "sim" and a.viz not in (None, "none"):
+    if a.robots != RobotsKind.SIM and a.viz not in (None, "none"):
         raise UsageError(f"--viz {a.viz}: the 3-D view runs with the simulated plant only (--robots sim); "
                          f"the Robotino bridges publish their own /tf and /diagnostics")
-    viz = a.viz or ("all" if a.robots == "sim" else "none")
+    viz = a.viz or ("all" if a.robots == RobotsKind.SIM else "none")
     for opt, value in (("--foxglove-host", a.foxglove_host), ("--foxglove-port", a.foxglove_port)):
         if value is not None and not a.foxglove:
             raise UsageError(f"{opt}: only with --foxglove")
     if a.foxglove_host is not None and not a.foxglove_host.strip():
         raise UsageError("--foxglove-host: empty host")
-    mode = a.mode or ("lockstep" if a.robots == "sim" else "realtime")
+    mode = Mode(a.mode) if a.mode else (Mode.LOCKSTEP if a.robots == RobotsKind.SIM else Mode.REALTIME)
     return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
                    a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
-                   a.kill_after_s, a.robots, a.hosts, a.base_port,
+                   a.kill_after_s, RobotsKind(a.robots), a.hosts, a.base_port,
                    str(Path(a.sid_file).resolve()) if a.sid_file else "", viz, a.foxglove,
                    a.foxglove_host or "127.0.0.1", 8765 if a.foxglove_port is None else a.foxglove_port,
                    allow_publishers=tuple(a.allow_publisher))
@@ -266,19 +267,19 @@ def _any_port(text: str) -> int:
 
 def _check_robot_options(a: argparse.Namespace) -> None:
     """Options that only make sense with (or without) --robots; UsageError naming the option."""
-    if a.robots == "sim":
+    if a.robots == RobotsKind.SIM:
         for opt, value in (("--hosts", a.hosts), ("--base-port", a.base_port), ("--sid-file", a.sid_file)):
             if value:
                 raise UsageError(f"{opt}: only with --robots rest-emulator|rest")
         return
-    if a.mode == "lockstep":
+    if a.mode == Mode.LOCKSTEP:
         raise UsageError("--mode lockstep: robots run in real time (no simulated plant steps them); "
                          "leave --mode out or give --mode realtime")
-    if a.robots == "rest" and not a.hosts:
+    if a.robots == RobotsKind.REST and not a.hosts:
         raise UsageError("--hosts: --robots rest needs one HOST[:PORT] per robot")
-    if a.robots == "rest-emulator" and a.hosts:
+    if a.robots == RobotsKind.REST_EMULATOR and a.hosts:
         raise UsageError("--hosts: only with --robots rest (the emulated robots listen on 127.0.0.1)")
-    if a.robots == "rest" and a.base_port:
+    if a.robots == RobotsKind.REST and a.base_port:
         raise UsageError("--base-port: only with --robots rest-emulator (give real robots' ports in --hosts)")
     if a.sid_file and not Path(a.sid_file).is_file():
         raise UsageError(f"--sid-file: no such file {a.sid_file!r}")
@@ -658,14 +659,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except ScenarioError as exc:
         print(f"{PROG}: bad scenario {opts.config}: {exc}", file=sys.stderr)
         return 2
-    if opts.robots != "sim":        # Robotino bridges and robots instead of the simulated plant
+    if opts.robots != RobotsKind.SIM:        # Robotino bridges and robots instead of the simulated plant
         try:
             opts.endpoints = robot_endpoints(opts, sc)
         except ValueError as exc:
             print(f"{PROG}: {exc} (see --help)", file=sys.stderr)
             return 2
     root = scripts_dir().parent
-    run_name = f"{sc.name}_case{sc.case}" if opts.robots == "sim" else f"{sc.name}_{opts.robots}"
+    run_name = f"{sc.name}_case{sc.case}" if opts.robots == RobotsKind.SIM else f"{sc.name}_{opts.robots}"
     out = opts.out or root / "bags" / f"{run_name}_{time.strftime('%Y%m%d_%H%M%S')}"
     out = out.resolve()
     if opts.record and (out / "bag").exists():

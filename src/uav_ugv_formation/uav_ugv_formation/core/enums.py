@@ -25,6 +25,14 @@ class Mode(Choice):
     REALTIME = "realtime"   # the plant steps on a wall-clock timer (a real robot)
 
 
+class RobotsKind(Choice):
+    """What the robots are (``run_scenario.sh --robots``)."""
+
+    SIM = "sim"                         # the simulated plant (ugv_plant)
+    REST_EMULATOR = "rest-emulator"     # Robotino bridges to emulated robots on 127.0.0.1
+    REST = "rest"                       # Robotino bridges to real robots (--hosts)
+
+
 class Phase(enum.IntEnum):
     """The run's phase, as ``FormationShape.phase`` carries it."""
 
@@ -83,5 +91,5 @@ class CompareWith(Choice):
     NONE = "none"
     TABLE2 = "table2"
 
-__all__ = ["Choice", "Mode", "Phase", "XiW", "Switching", "LeaderModel", "FieldMethod", "Fallback", "Parametrisation",
+__all__ = ["Choice", "Mode", "RobotsKind", "Phase", "XiW", "Switching", "LeaderModel", "FieldMethod", "Fallback", "Parametrisation",
            "CompareWith"]

@@ -62,6 +62,7 @@ from typing import Any, Callable, Optional, Sequence
 
 from rclpy.clock import Clock, ClockType
 
+from ..core.enums import Mode
 from .checks import finite_problem, memo_check
 from .convert import StepClock, stamp_ns
 
@@ -149,7 +150,7 @@ class StepInputs:
         self.clock = clock
         self.specs = {i.name: i for i in inputs}
         self.compute = compute
-        self.lockstep = node.mode == "lockstep"
+        self.lockstep = node.mode == Mode.LOCKSTEP
         self.keep, self.keep_pending = keep, keep_pending
         self.invalid_wait = float(node.get_parameter("invalid_wait_s").value)
         self.log = ThrottledLog(node.get_logger())

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional, Sequence
 
+from ..core.enums import RobotsKind
 from .procs import Proc
 from .watch import Watched
 
@@ -59,13 +60,13 @@ class Plan:
     writers: dict[str, str]        # topic of the graph -> the one node that may publish it
     summary: Path
     bag: Optional[Path]
-    robots: str = "sim"            # sim | rest-emulator | rest (Robotino bridges, no plant)
+    robots: RobotsKind = RobotsKind.SIM    # sim | rest-emulator | rest (Robotino bridges, no plant)
     emulator_stats: Optional[Path] = None
     view: Optional[str] = None     # the live view's address (ws://H:P) with --foxglove
 
     @property
     def bridges(self) -> bool:
-        return self.robots != "sim"
+        return self.robots != RobotsKind.SIM
 
 
 def scripts_dir() -> Path:
@@ -105,7 +106,7 @@ def _graph(opts: Options, sc: Any, scripts: Path, out: Path, singles: list[str],
     logs = out / "logs"
     compose = opts.compose
     if compose == "auto":
-        compose = "all" if len(robots) > 8 or opts.robots != "sim" else "none"
+        compose = "all" if len(robots) > 8 or opts.robots != RobotsKind.SIM else "none"
     base = ["--scenario", str(opts.config), "--case", str(sc.case), "--mode", opts.mode]
     common = [*base, "-p", f"stats_dir:={out / 'stats'}", *common_params]
     per_robot = ["formation_controller"] + (["torque_controller"] if sc.case == 2 else [])
@@ -149,7 +150,7 @@ def _foxglove(opts: Options, sc: Any, scripts: Path, logs: Path, recorded: Optio
 
 def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
     """The processes of the run: the simulated graph, or (``--robots``) the graph on Robotino bridges."""
-    if opts.robots != "sim":
+    if opts.robots != RobotsKind.SIM:
         return _bridge_plan(opts, sc, out)
     from ..ros import topics
 
@@ -209,7 +210,7 @@ def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
         procs.append(_recorder(opts, sc, scripts, bag, logs, "-p", "use_sim_time:=false", "-p",
                                f"topics:={_str_list([f'{t}:{ty}' for t, ty in recorded.items()])}"))
     emulator_stats = None
-    if opts.robots == "rest-emulator":
+    if opts.robots == RobotsKind.REST_EMULATOR:
         emulator_stats = out / "emulator_stats.json"
         ports = [a for _, port in opts.endpoints for a in ("--port", str(port))]
         procs.append(Proc("robotino_emulator", _run_exe(scripts, "robotino_emulator", "--stats", str(emulator_stats),
@@ -255,7 +256,7 @@ def robot_endpoints(opts: Options, sc: Any) -> list[tuple[str, int]]:
         raise ValueError(f"--case {sc.case}: --robots drives the robots' velocity interface (Case 1, their own "
                          f"wheel controllers); Case 2's torque loop needs the simulated plant")
     n = sc.n_robots
-    if opts.robots == "rest-emulator":
+    if opts.robots == RobotsKind.REST_EMULATOR:
         if opts.base_port:
             return [("127.0.0.1", opts.base_port + i) for i in range(n)]
         from ..drivers.robotino_emulator import free_port

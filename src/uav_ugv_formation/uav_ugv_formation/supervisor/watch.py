@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ..core.enums import Mode
 from ..core.status import ExitStatus
 
 
@@ -144,7 +145,7 @@ class ProgressWatch:
                 return Fault(self.watched[0].producer, f"no first step within {self.startup_s:g} s of the start"
                              + (f" (no message yet on {', '.join(quiet)})" if quiet else ""))
             return None
-        if self.mode == "lockstep":
+        if self.mode == Mode.LOCKSTEP:
             fault = self._stall(now)
             if fault is not None:
                 return fault
@@ -169,7 +170,7 @@ class ProgressWatch:
         return Fault(missing[0].producer, f"{head}: no {what}")
 
     def _silence(self, now: float) -> Optional[Fault]:
-        if self.mode == "lockstep":   # quiet while the steps went on (a stalled step is the stall rule's)
+        if self.mode == Mode.LOCKSTEP:   # quiet while the steps went on (a stalled step is the stall rule's)
             ref = self.step_wall or now
             silent = [(w, ref - max(self.seen[w.topic].last_wall or self.first_step_wall or ref, self._resumed))
                       for w in self.watched]
