@@ -103,7 +103,7 @@ def test_nested_pid_keys_keep_the_axis_defaults():
      "must be 'sign' or 'sat', got 'tanh'"),
     (lambda c: c["shape"].setdefault("ipf", {}).update(method="spline"), "shape.ipf.method",
      "must be one of auto, exact, fit, signed_distance, got 'spline'"),
-    (lambda c: c.update(compare_with="paper"), "compare_with", "must be 'none' or 'table2', got 'paper'"),
+    (lambda c: c.update(compare_with="paper"), "compare_with", "must be 'table2' or 'none', got 'paper'"),
     (lambda c: c.update(case=3), "case", "must be 1 or 2, got 3"),
     (lambda c: c["leader"].update(model="blimp"), "leader.model", "must be 'quadrotor' or 'virtual'"),
     (lambda c: c["robots"].update(limits={"w_max": 100.0}), "robots.limits.w_max", "< 100"),

@@ -88,8 +88,8 @@ class Parametrisation(Choice):
 class CompareWith(Choice):
     """``compare_with``: print the paper's Table 2 beside ours."""
 
-    NONE = "none"
     TABLE2 = "table2"
+    NONE = "none"
 
 __all__ = ["Choice", "Mode", "RobotsKind", "Phase", "XiW", "Switching", "LeaderModel", "FieldMethod", "Fallback", "Parametrisation",
            "CompareWith"]

@@ -49,7 +49,8 @@ class PieceSpec:
 class ReferenceSpec:
     """``leader.reference``: the pieces of Table 1/3 and the widths of the C² blends (:mod:`leader_reference`)."""
 
-    pieces: tuple[PieceSpec, ...] = key(doc="list of {until, x, y, z, psi}")
+    pieces: tuple[PieceSpec, ...] = key(doc="list of {until, x, y, z, psi}",
+                                        message="expected a non-empty list of pieces")
     blend_s: float = key(DEFAULT_BLEND_S, "s", "width of the blend at each join", positive=True)
     start_blend_s: Optional[float] = key(None, "s", "width of the start-from-hover window (default blend_s)",
                                          positive=True)

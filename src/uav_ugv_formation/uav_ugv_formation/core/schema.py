@@ -105,12 +105,13 @@ def _range(x: float, meta: KeyInfo, k: str, what: str) -> None:
 
 
 def _tuple(value: Any, args: tuple, meta: KeyInfo, k: str, base: Any) -> tuple:
-    if not isinstance(value, (list, tuple)):
-        raise ScenarioError(k, f"expected a list, got {value!r}")
     if len(args) == 2 and args[1] is Ellipsis:
         item_tp, n = args[0], meta.length
     else:
         item_tp, n = None, len(args)
+    if not isinstance(value, (list, tuple)):
+        what = meta.message or ("expected a list of numbers" if float in (item_tp, *args) else "expected a list")
+        raise ScenarioError(k, f"{what}, got {value!r}")
     if n is not None and len(value) != n:
         raise ScenarioError(k, f"expected {n} values, got {len(value)}")
     item_meta = dataclasses.replace(meta, length=None)
@@ -194,8 +195,9 @@ def load(cls: type[T], cfg: Any, k: str, base: Optional[T] = None) -> T:
     fs = fields_of(cls)
     if base is None and not any(required(f) for f in fs):
         base = cls()
-    cfg = check_keys(cfg, k, [f.name for f in fs], [] if base is not None else [f.name for f in fs if required(f)],
-                     none_ok=bool(k))
+    needed = [] if base is not None else [f.name for f in fs if required(f)]
+    # an absent (None) section is its defaults; one with required keys, or the file itself, must be a mapping
+    cfg = check_keys(cfg, k, [f.name for f in fs], needed, none_ok=bool(k) and not needed)
     pre = getattr(cls, "_check_raw", None)
     if pre is not None:
         pre(cfg, k)

@@ -134,10 +134,10 @@ def _poses(value: Any, k: str) -> tuple[tuple[float, float, float], ...]:
     return tuple(out)
 
 
-def _names(value: Any, k: str) -> tuple[str, ...]:
-    if not isinstance(value, (list, tuple)) or not all(isinstance(n, str) for n in value):
-        raise ScenarioError(k, "expected distinct names")
-    return tuple(value)
+def _names(value: Any, k: str) -> tuple[Any, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError(k, f"expected a list of distinct names, got {value!r}")
+    return tuple(value)         # strings, distinct, one per robot: RobotsSection._check
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,8 @@ class RobotsSection:
         count = n if self.count is None else self.count
         if n != count:
             raise ScenarioError("robots.initial_poses", f"expected {count} poses (robots.count), got {n}")
-        if self.names is not None and (len(self.names) != count or len(set(self.names)) != count):
+        if self.names is not None and (len(self.names) != count or not all(isinstance(n, str) for n in self.names)
+                                       or len(set(self.names)) != count):
             raise ScenarioError("robots.names", f"expected {count} distinct names")
         for i, name in enumerate(self.robot_names):
             problem = ros_name_problem(name)
