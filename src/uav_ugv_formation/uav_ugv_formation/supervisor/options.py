@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, Sequence
 
+from ..core.enums import Mode, RobotsKind
 
 PROG = "run_scenario.sh"
 
@@ -37,7 +38,7 @@ class Options:
     config: Path
     case: Optional[int] = None
     out: Optional[Path] = None
-    mode: str = "lockstep"
+    mode: Mode = Mode.LOCKSTEP
     compose: str = "auto"
     record: bool = True
     quiet: bool = False
@@ -46,7 +47,7 @@ class Options:
     startup_s: float = 120.0
     exit_s: float = 30.0
     kill_after_s: float = 5.0
-    robots: str = "sim"
+    robots: RobotsKind = RobotsKind.SIM
     hosts: str = ""
     base_port: int = 0
     sid_file: str = ""
@@ -64,11 +65,11 @@ def parse_args(argv: Sequence[str]) -> Options:
     ap.add_argument("config")
     ap.add_argument("--case", choices=("1", "2"))
     ap.add_argument("--out")
-    ap.add_argument("--mode", choices=("lockstep", "realtime"))     # default: lockstep; realtime with --robots
+    ap.add_argument("--mode", choices=[m.value for m in Mode])     # default: lockstep; realtime with --robots
     ap.add_argument("--compose", choices=("auto", "none", "robot", "all"), default="auto")
     ap.add_argument("--no-record", action="store_true")
     ap.add_argument("--quiet", action="store_true")
-    ap.add_argument("--robots", choices=("sim", "rest-emulator", "rest"), default="sim")
+    ap.add_argument("--robots", choices=[r.value for r in RobotsKind], default=RobotsKind.SIM.value)
     ap.add_argument("--hosts", default="")
     ap.add_argument("--base-port", type=_port, default=0)
     ap.add_argument("--sid-file", default="")
@@ -94,10 +95,10 @@ def parse_args(argv: Sequence[str]) -> Options:
             raise UsageError(f"{opt}: only with --foxglove")
     if a.foxglove_host is not None and not a.foxglove_host.strip():
         raise UsageError("--foxglove-host: empty host")
-    mode = a.mode or ("lockstep" if a.robots == "sim" else "realtime")
+    mode = Mode(a.mode) if a.mode else (Mode.LOCKSTEP if a.robots == RobotsKind.SIM else Mode.REALTIME)
     return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
                    a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
-                   a.kill_after_s, a.robots, a.hosts, a.base_port,
+                   a.kill_after_s, RobotsKind(a.robots), a.hosts, a.base_port,
                    str(Path(a.sid_file).resolve()) if a.sid_file else "", viz, a.foxglove,
                    a.foxglove_host or "127.0.0.1", 8765 if a.foxglove_port is None else a.foxglove_port,
                    allow_publishers=tuple(a.allow_publisher))
