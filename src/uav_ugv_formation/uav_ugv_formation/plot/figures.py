@@ -39,6 +39,16 @@ def _save(fig: Any, path: Path, files: list[str]) -> None:
     files.append(str(path))
 
 
+def _finish(fig: Any, axes: Any, ylabels: tuple[str, ...], rep: dict[str, Any], path: Path, files: list[str]) -> None:
+    """Label the panels (one y label each, t on the last), legend on the first, the switch marked; save."""
+    for a, label in zip(axes, ylabels):
+        a.set_ylabel(label)
+    axes[-1].set_xlabel("t (s)")
+    axes[0].legend(fontsize=7)
+    _mark_switch(axes, rep)
+    _save(fig, path, files)
+
+
 def _mark_switch(axes: Any, rep: dict[str, Any]) -> None:
     t = rep["deployment"]["switch_stamp_s"]
     if t is not None:
@@ -126,12 +136,7 @@ def write_figures(run: RunData, rep: dict[str, Any], out: Path) -> list[str]:
             axes[0].plot(tr["t"], tr["v_r"], "--", lw=0.7, color=axes[0].lines[-1].get_color())
             axes[1].plot(od["t"], od["w"], label=f"{r} w")
             axes[1].plot(tr["t"], tr["w_r"], "--", lw=0.7, color=axes[1].lines[-1].get_color())
-        axes[0].set_ylabel("v (m/s)")
-        axes[1].set_ylabel("w (rad/s)")
-        axes[1].set_xlabel("t (s)")
-        axes[0].legend(fontsize=7)
-        _mark_switch(axes, rep)
-        _save(fig, out / "fig15_velocities.png", files)
+        _finish(fig, axes, ("v (m/s)", "w (rad/s)"), rep, out / "fig15_velocities.png", files)
     # Fig. 16: torques
     if run.torques:
         fig, axes = _fig(2, "Fig. 16: wheel torques")
@@ -141,12 +146,7 @@ def write_figures(run: RunData, rep: dict[str, Any], out: Path) -> list[str]:
                 continue
             axes[0].plot(tq["t"], tq["tau_r"], label=r)
             axes[1].plot(tq["t"], tq["tau_l"], label=r)
-        axes[0].set_ylabel("tau_R (N m)")
-        axes[1].set_ylabel("tau_L (N m)")
-        axes[1].set_xlabel("t (s)")
-        axes[0].legend(fontsize=7)
-        _mark_switch(axes, rep)
-        _save(fig, out / "fig16_torques.png", files)
+        _finish(fig, axes, ("tau_R (N m)", "tau_L (N m)"), rep, out / "fig16_torques.png", files)
     return files
 
 
