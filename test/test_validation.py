@@ -231,3 +231,13 @@ def test_expression_limits():
         e.check_range(np.linspace(0, 3, 151))
     with pytest.raises(ScenarioError, match="not finite"):
         Expression("1e308*10*t", "k")(1.0)
+
+
+def test_leader_refuses_a_task_time_rate_below_one():
+    """task_time_max_rate < 1 could never catch up with the mission clock (core.task_clock): exit 2, named."""
+    require_graph()
+    p = subprocess.run([str(executable("quadrotor_leader")), "--ros-args", "-p", "task_time_max_rate:=0.5",
+                        "-p", f"scenario:={REPO / 'config' / 'sim_case2.yaml'}"],
+                       capture_output=True, text=True, timeout=120, env=graph_env())
+    assert p.returncode == 2, p.stderr[-1000:]
+    assert "task_time_max_rate" in _one_line(p.stderr), p.stderr[-1000:]

@@ -43,12 +43,14 @@ not step-for-step deterministic.
 """
 from __future__ import annotations
 
+import math
 import time
 
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
 from ..core.enums import Mode
+from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..core.leader import build_leader, remark_6_2_feedback, world_error
 from ..core.task_clock import track_task_time
@@ -72,6 +74,9 @@ class QuadrotorLeaderNode(GraphNode):
         self.declare_parameter("task_time_max_rate", 1.5)
         self.shape_max_age = float(self.get_parameter("shape_max_age_s").value)
         self.task_time_max_rate = float(self.get_parameter("task_time_max_rate").value)
+        if not (math.isfinite(self.task_time_max_rate) and self.task_time_max_rate >= 1.0):
+            raise ScenarioError("task_time_max_rate", "parameter 'task_time_max_rate' must be a number >= 1 (below, "
+                                                      f"the leader could never catch up), got {self.task_time_max_rate!r}")
         self.t_task = None              # realtime: the Task-2 time tracked at the last tick (core.task_clock)
         self.frame = str(self.get_parameter("frame_id").value)
         self.resend_ns = int(float(self.get_parameter("resend_s").value) * 1e9)
