@@ -48,7 +48,9 @@ answers no resent step (a resent step is not repeated).
 
 Geometry in ``core/viz.py``; messages in ``ros/markers.py``. Markers are
 stamped with the step's time, so the view of a recorded bag is the run's.
-Exits 0 ``linger_s`` (wall) after ``/formation/phase`` reports PHASE_DONE.
+Exits 0 ``linger_s`` (wall) after ``/formation/phase`` or ``/formation/shape``
+reports PHASE_DONE, whichever comes first (a fresh-clone run once lost the end:
+the visualizer never exited, a node failure 30 s after the end of the run).
 """
 from __future__ import annotations
 
@@ -176,6 +178,8 @@ class FormationVisualizer(GraphNode):
 
     # ------------------------------------------------------------------ markers
     def on_shape(self, msg: FormationShape) -> None:
+        if msg.phase == PHASE_DONE and self.done_at is None:    # the end, as the controllers learn it
+            self.done_at = time.monotonic()
         if not self.usable("shape", topics.FORMATION_SHAPE, msg, shape_problem):
             return
         _keep(self.shapes, self.clock.step_of(msg.header.stamp), msg)
