@@ -53,6 +53,7 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
+from ..core.enums import Mode
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE, ControlOutput, FormationControllerCore
 from ..core.kinematic import predict_pose, tracking_error
@@ -93,7 +94,7 @@ class FormationController(GraphNode):
         self.was_stale = False
         self.horizon_s = 0.0                 # realtime: latency the plant measured at its last tick [s]
         self.horizon_used: list[float] = []
-        if self.mode == "realtime":
+        if self.mode == Mode.REALTIME:
             self.create_subscription(Float64, topics.ACTUATION_LATENCY, self.on_latency, CONTROL_QOS)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, RECORDED_QOS)
         self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, RECORDED_QOS)

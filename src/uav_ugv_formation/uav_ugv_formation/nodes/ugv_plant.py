@@ -135,7 +135,7 @@ class UgvPlant(GraphNode):
         self.latency_steps: list[Counter] = [Counter() for _ in self.names]   # realtime: command age in steps
         self.latency_pubs = ([self.create_publisher(Float64, topics.robot_topic(n, topics.ACTUATION_LATENCY),
                                                     CONTROL_QOS, recorded=False) for n in self.names]
-                             if self.mode == "realtime" else [])
+                             if self.mode == Mode.REALTIME else [])
         self.received: dict[int, set[int]] = {}             # step -> robots whose command arrived
         for j, n in enumerate(self.names):
             if sc.case == 2:
@@ -281,7 +281,7 @@ class UgvPlant(GraphNode):
         refused = {f"{self.names[j]}: {r}": n for (j, r), n in sorted(self.gate.refused.items())}
         latency = ({"actuation_latency_s": {n: latency_summary(c, self.sc.dt) for n, c in zip(self.names,
                                                                                         self.latency_steps)}}
-                   if self.mode == "realtime" else {})
+                   if self.mode == Mode.REALTIME else {})
         return {"rejected_commands": refused, **latency, **({"diverged": self.diverged} if self.diverged else {})}
 
     def on_phase(self, msg: UInt8) -> None:
