@@ -108,6 +108,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     from rclpy.utilities import remove_ros_args
 
     from ..ros.executor import LeanExecutor
+    from ..ros.teardown import bounded_teardown
 
     argv = list(sys.argv if argv is None else argv)
     ap = argparse.ArgumentParser(prog="recorder", description="Record graph topics into a rosbag2 MCAP bag.")
@@ -131,12 +132,16 @@ def main(argv: Optional[list[str]] = None) -> int:
             pass
     except (ts.UnknownTypeError, FileExistsError, ValueError) as e:
         print(f"recorder: {e}", file=sys.stderr)
-        return ExitStatus.BAD_INPUT
+        status = ExitStatus.BAD_INPUT
+        return status
     finally:
-        if node is not None and not node.finish():
+        if node is not None and not node.finish():      # the bag is closed here, before any DDS teardown
             status = ExitStatus.RECORDING_INCOMPLETE
-        if rclpy.ok():
-            rclpy.shutdown()
+        with bounded_teardown(status if sys.exc_info()[0] is None else ExitStatus.FAILURE, "recorder"):
+            if node is not None:
+                node.destroy_node()     # the participant goes here, bounded (ros.teardown), not at interpreter exit
+            if rclpy.ok():
+                rclpy.shutdown()
     return status
 
 

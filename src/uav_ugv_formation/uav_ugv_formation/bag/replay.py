@@ -39,6 +39,7 @@ from typing import Any, Optional
 
 from ..core.stamps import split_ns
 from ..ros import topics as graph
+from ..ros.teardown import bounded_teardown
 from .reader import Bag, BagError, BagMessage, open_bag
 
 COMMANDS_PREFIX = "/replay"
@@ -157,9 +158,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        with bounded_teardown(0 if sys.exc_info()[0] is None else 1, "replay"):     # ros.teardown
+            node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
     return 0
 
 

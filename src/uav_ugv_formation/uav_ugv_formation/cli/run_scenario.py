@@ -113,6 +113,7 @@ from typing import Optional, Sequence
 
 from ..core import status as _status
 from ..core.errors import ScenarioError
+from ..ros.teardown import bounded_teardown
 from ..supervisor.plan import make_plan, robot_endpoints, scripts_dir
 from ..supervisor.procs import stop_in_order
 
@@ -184,10 +185,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         sup.stop()
     except BaseException:
         stop_in_order(plan.procs, signal.SIGINT, opts.kill_after_s, opts.kill_after_s)
-        sup.close()
+        with bounded_teardown(_status.ExitStatus.FAILURE, "run_scenario"):
+            sup.close()
         raise
-    sup.close()
-    return finish(sup)
+    status = finish(sup)            # the verdict and its files first: the DDS teardown can spin (ros.teardown)
+    with bounded_teardown(status, "run_scenario"):
+        sup.close()
+    return status
 
 
 if __name__ == "__main__":

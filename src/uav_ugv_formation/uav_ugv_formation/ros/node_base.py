@@ -5,7 +5,9 @@ one line naming the key and exits 2: ``mode`` and ``case`` are checked before
 the scenario is loaded, the robot names with rclpy's own validators after),
 spin a :class:`ros.executor.LeanExecutor` (after ``gc.freeze()`` of everything
 built at start-up) until the node asks to stop or SIGINT/SIGTERM arrives, then
-destroy cleanly and return the node's exit code (``core.status.ExitStatus``).
+destroy cleanly and return the node's exit code (``core.status.ExitStatus``). The DDS teardown after
+the nodes' ``on_shutdown`` is bounded (:mod:`ros.teardown`: Fast DDS's participant deletion can spin
+for tens of seconds): past 2 s the process prints one line and exits with that same code.
 
 Numeric safety: every publisher of a :class:`GraphNode` refuses a message with a
 non-finite field (``ros.checks.nonfinite_field``): it is not published, the
@@ -50,12 +52,13 @@ from rclpy.publisher import Publisher
 
 from ..core.errors import ScenarioError
 from ..core.scenario import Scenario, load_scenario
-from ..core.status import most_severe
+from ..core.status import ExitStatus, most_severe
 from . import intra
 from .checks import nonfinite_field
 from .executor import LeanExecutor
 from .inputs import ThrottledLog
 from .recorder_gate import write_published
+from .teardown import bounded_teardown
 
 
 class CountingPublisher(Publisher):
@@ -281,6 +284,7 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
     nodes: list[SpunNode] = []
     executor: Optional[LeanExecutor] = None
     bus = intra.activate() if len(factories) > 1 else None
+    bad_input: Optional[int] = None      # 2: a node could not be built (the teardown exits with it too)
     try:
         try:
             for factory in factories:
@@ -288,13 +292,16 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
         except ScenarioError as exc:
             kind = "bad parameter" if exc.key in _PARAMETERS else "bad scenario"
             print(f"{_prog()}: {kind}: {exc}", file=sys.stderr)
-            return 2
+            bad_input = 2
+            return bad_input
         except bad_parameter as exc:        # a node's own parameter errors (the Robotino bridge: any)
             print(f"{_prog()}: bad parameter: {exc}", file=sys.stderr)
-            return 2
+            bad_input = 2
+            return bad_input
         except ValueError as exc:           # e.g. ros.intra: one topic published with two types
             print(f"{_prog()}: {exc}", file=sys.stderr)
-            return 2
+            bad_input = 2
+            return bad_input
         finally:
             intra.deactivate()
         if bus is not None:
@@ -302,7 +309,8 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
                 routes = bus.resolve()
             except ValueError as exc:       # one topic, two types (a remap gone wrong): name it, exit 2
                 print(f"{_prog()}: {exc}", file=sys.stderr)
-                return 2
+                bad_input = 2
+                return bad_input
             nodes[0].get_logger().info(f"{len(nodes)} nodes in one process: {routes['intra']} subscriptions "
                                        f"intra-process, {routes['dds']} over DDS")
         executor = LeanExecutor(intra=bus)
@@ -328,8 +336,16 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
             for node in executor.get_nodes():
                 node.on_shutdown()
                 executor.remove_node(node)
-            executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return int(most_severe(n.exit_code or 0 for n in nodes))    # core/status.py's order, not the largest
+        if bad_input is not None:
+            status = bad_input
+        elif sys.exc_info()[0] is not None:      # a crash on its way out (traceback, exit 1)
+            status = int(ExitStatus.FAILURE)
+        else:
+            status = int(most_severe(n.exit_code or 0 for n in nodes))    # core/status.py's order, not the largest
+        with bounded_teardown(status, _prog()):      # Fast DDS's participant deletion can spin (ros.teardown)
+            if executor is not None:
+                executor.shutdown()
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
+    return status
