@@ -179,9 +179,10 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
         while not any(re.search(r"t = +[1-9][0-9.]* s", ln) for ln in lines) and time.monotonic() < deadline:
             time.sleep(0.1)                                        # the plant is past step 0
         assert proc.poll() is None, "".join(lines)
+        bridge_log = open(tmp_path / "bridge.log", "w")
         bridge = subprocess.Popen([str(SCRIPTS / "run_foxglove_bridge.sh"), "--scenario", str(config),
                                    "-p", f"port:={port}", "-p", "use_sim_time:=true"],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                                  stdout=bridge_log, stderr=subprocess.STDOUT, env=env)
         ws = _connect(port, time.monotonic() + 120)
         assert proc.poll() is None, "the run ended before the bridge was up: " + "".join(lines[-3:])
         sub = None
@@ -203,7 +204,10 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     finally:
         if bridge is not None:
             stop(bridge)
+            bridge_log.close()
         stop(proc, timeout=60)          # SIGINT: run_scenario stops the graph (130), or it had ended (0)
     assert proc.returncode in (0, 130), "".join(lines)
-    assert static is not None, "no /tf_static reached the live view"
+    assert static is not None, ("no /tf_static reached the live view; "
+                                f"{'subscribed' if sub is not None else 'never advertised'}; bridge log: "
+                                + (tmp_path / "bridge.log").read_text()[-3000:] + "\nrun: " + "".join(lines[-20:]))
     assert sorted(t.child_frame_id for t in static.transforms) == ["ugv1/odom", "ugv2/odom", "ugv3/odom"]
