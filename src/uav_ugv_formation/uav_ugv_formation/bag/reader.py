@@ -123,7 +123,9 @@ class Bag:
                     yield m
 
     def decode(self, msg: BagMessage) -> Any:
-        """The rosbags message of ``msg`` (raises BagError unknown_type)."""
+        """The rosbags message of ``msg`` (raises BagError unknown_type), by the bag's own definition of its
+        type when that differs from ours (``typestore.decoding_type``: a bag recorded before fields were
+        appended reads as recorded)."""
         ensure_type(self, msg.topic)
         return ts.deserialize(self.topics[msg.topic].decode_as or msg.msgtype, msg.data)
 

@@ -4,6 +4,7 @@
                         [--discovery multicast|HOST:PORT] [--serve-discovery IP:PORT] [--domain-id N]
                         [--fastdds-profile FILE] [--resume STATE_JSON] [--join-s S]
                         [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
+                        [--allow-publisher NODE ...]
 
 HOST is ``ground`` (leader, shape broadcaster, the run's recorder) or one of the
 scenario's ``robots.names`` (that robot's plant or, on a real robot, its bridge,
@@ -44,6 +45,9 @@ missing ones (and a robot's plant for the ground station). Files in DIR
 ``logs/``, ``stats/``, ``counts.json``, ``run.json`` with ``host``), plus
 ``summary.json`` on the ground station, ``state.json`` on a robot host.
 
+``--allow-publisher NODE`` (repeatable): as ``run_scenario.sh``'s, the
+publishers of that fully qualified node (a fault injector) are no duplicate.
+
 Exit status: the table of :mod:`core.status` (``run_scenario.sh --help``);
 2 for a bad HOST, option or scenario, one line naming it.
 """
@@ -60,7 +64,7 @@ from typing import Optional, Sequence
 from ..core.errors import ScenarioError
 from ..supervisor.hosts import GROUND, hosts_of, make_host_plan
 from ..supervisor.plan import scripts_dir
-from .run_scenario import Options, UsageError, _Parser, _positive, prepare_out, run_plan
+from .run_scenario import Options, UsageError, _node_name, _Parser, _positive, prepare_out, run_plan
 
 PROG = "run_host.sh"
 
@@ -107,6 +111,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     ap.add_argument("--domain-id", type=_domain)
     ap.add_argument("--fastdds-profile", default="")
     ap.add_argument("--resume", default="")
+    ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0), ("--join-s", 60.0)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -134,7 +139,8 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
                        startup_s=a.startup_s, exit_s=a.exit_s, kill_after_s=a.kill_after_s, host=a.host,
                        discovery=a.discovery, serve_discovery=a.serve_discovery or "", domain_id=a.domain_id,
                        fastdds_profile=str(Path(a.fastdds_profile).resolve()) if a.fastdds_profile else "",
-                       resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s)
+                       resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s,
+                       allow_publishers=tuple(a.allow_publisher))
 
 
 def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[str]]:

@@ -20,6 +20,12 @@ robot's true distance to the curve is below ``deployment.tolerance_m`` or when
 and ``deployment.off_curve`` names the robots beyond the tolerance; see
 :func:`status.summary_verdict`). The leader hovers during Task 1 and follows
 its reference in Task-2 time t − t_switch.
+
+Divergence: the run stops at the first step a robot's state is non-finite
+(the plant node exits 6 there); the summary's ``diverged`` is null or the list
+of one-line reasons, that one and every robot whose Task-2 error exceeds
+``tvf.max_error_m`` (:func:`bounds.divergence`); ``core.status.summary_verdict``
+turns it into exit status 6.
 """
 from __future__ import annotations
 
@@ -28,6 +34,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
+from .bounds import divergence
 from .efd import EFD
 from .field import FieldChoice
 from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
@@ -74,6 +81,7 @@ class SimulationResult:
     field_choice: Optional[FieldChoice] = None
     outcome: Optional[DeploymentOutcome] = None
     curve: Optional[EFD] = None          # the Task-1 curve
+    diverged: list[str] = field(default_factory=list)    # why the run stopped early (non-finite state)
 
     def column(self, robot: str, name: str) -> np.ndarray:
         return self.robots[robot][:, RobotLog.COLUMNS.index(name)]
@@ -87,18 +95,22 @@ class SimulationResult:
 
     def summary(self) -> dict[str, Any]:
         assert self.field_choice is not None and self.outcome is not None
-        return run_summary(self.scenario, self.field_choice, self.outcome, self.deltas, self.table2())
+        return run_summary(self.scenario, self.field_choice, self.outcome, self.deltas, self.table2(), self.diverged)
 
 
 def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, deltas: Sequence[float],
-                rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+                rows: Sequence[dict[str, Any]], diverged: Sequence[str] = ()) -> dict[str, Any]:
     """The run's JSON summary (batch simulator and node graph alike); ``rows``: Table 2 per robot.
 
     ``ipf``: the deployment field (:meth:`field.FieldChoice.summary`: method, degree, terms,
     certificate); ``deployment``: :meth:`formation.DeploymentOutcome.summary` (true and IPF
-    distances, ``complete``, ``off_curve``, ``partial_allowed``) with ``tolerance_m``; the
-    exit status follows from it by :func:`status.summary_verdict`.
+    distances, ``complete``, ``off_curve``, ``partial_allowed``) with ``tolerance_m``;
+    ``diverged``: null, or one-line reasons: ``diverged`` given here (a non-finite state) and
+    those of :func:`bounds.divergence` (non-finite Table 2 cells, errors beyond
+    ``tvf.max_error_m``); ``max_error_m``: that bound. The exit status follows from it by
+    :func:`status.summary_verdict`.
     """
+    reasons = list(diverged) + (divergence(sc, rows) or [])
     paper = PAPER_TABLE2.get(sc.case, {}) if sc.compare_with == "table2" else {}
     per_robot = {}
     for j, name in enumerate(sc.robot_names):
@@ -115,6 +127,8 @@ def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, d
                        "paper_switch_time_s": PAPER_DEPLOYMENT_SWITCH_S if paper else None},
         "tvf": {"duration_s": sc.tvf_duration_s, "delta_rad": dict(zip(sc.robot_names, deltas)), **per_robot},
         "paper_table2": {"case": sc.case, **paper} if paper else None,
+        "diverged": reasons or None,
+        "max_error_m": sc.max_error_m,
     }
 
 
@@ -128,8 +142,8 @@ def friction_models(sc: Scenario) -> list[FrictionDisturbance]:
 def velocity_loops(sc: Scenario, models: list[FrictionDisturbance]) -> list:
     """Case 2: the robust torque loop (45) per robot; Case 1: the velocity servo."""
     if sc.case == 2:
-        return [RobustTorqueController(sc.ugv, m, sc.torque) for m in models]
-    return [VelocityServo(sc.ugv, sc.case1_servo) for _ in models]
+        return [RobustTorqueController(sc.ugv, m, sc.torque, sc.limits) for m in models]
+    return [VelocityServo(sc.ugv, sc.case1_servo, sc.limits) for _ in models]
 
 
 def make_plant(sc: Scenario, models: list[FrictionDisturbance], rows: Optional[Sequence[int]] = None) -> UGVPlant:
@@ -186,6 +200,7 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
                                                       parts.controllers)
     logs = [RobotLog() for _ in sc.robot_names]
     leader_rows: list[list[float]] = []
+    diverged: list[str] = []
     for k in range(parts.max_steps):
         t = step_time(k, dt)
         ls = leader.state
@@ -206,6 +221,11 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
             ctrl.advance(dt)
         leader_rows.append([t, *ls.position, *ls.euler, *ls.reference_position, ls.reference_psi, ls.inputs[0]])
         plant.step(taus, dt)
+        bad = ~np.isfinite(plant.state).all(axis=1)
+        if bad.any():
+            diverged = [f"{sc.robot_names[j]}: the simulation diverged at t = {t + dt:.2f} s (non-finite state)"
+                        for j in np.flatnonzero(bad)]
+            break
         leader.step(next_task_time(shape, dt))
         if progress is not None and k % 250 == 0:
             progress(t, shape.phase)
@@ -214,4 +234,4 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
                             list(broadcaster.deltas), t_arr,
                             {n: lg.array() for n, lg in zip(sc.robot_names, logs)},
                             np.array(leader_rows), broadcaster.final_distance, broadcaster.field_choice,
-                            broadcaster.outcome, broadcaster.curve)
+                            broadcaster.outcome, broadcaster.curve, diverged)

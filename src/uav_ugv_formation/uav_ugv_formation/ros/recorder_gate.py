@@ -132,11 +132,15 @@ class GatedPublisher:
             self.frozen = True
 
 
-def write_published(directory: str, node_fqn: str, published: dict[str, int]) -> Path:
-    """``DIR/<fqn with / as __>.json`` = {"node", "published": {topic: n}}: what the supervisor sums."""
+def write_published(directory: str, node_fqn: str, published: dict[str, int],
+                    extra: Optional[dict[str, Any]] = None) -> Path:
+    """``DIR/<fqn with / as __>.json`` = {"node", "published": {topic: n}}: what the supervisor sums.
+
+    ``extra``: more keys beside those (a node's refused or rejected messages, ``GraphNode.extra_stats``).
+    """
     path = Path(directory) / (node_fqn.strip("/").replace("/", "__") + ".json")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"node": node_fqn, "published": dict(published)}))
+    path.write_text(json.dumps({**(extra or {}), "node": node_fqn, "published": dict(published)}))
     return path
 
 
