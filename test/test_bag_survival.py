@@ -65,7 +65,8 @@ PUBLISHER = textwrap.dedent(r"""
         sec, nsec = k // 50, (k % 50) * 20_000_000
         o = Odometry(); o.header.stamp.sec, o.header.stamp.nanosec = sec, nsec; o.pose.pose.position.x = float(k)
         po.publish(o)
-        t = TrackingState(robot_name="ugv1", phase=1 if k < 50 else 2, e_x=0.001 * (k % 100), e_y=-0.002)
+        t = TrackingState(robot_name="ugv1", phase=1 if k < 50 else 2, e_x=0.001 * (k % 100), e_y=-0.002,
+                          reentry_scale=1.0)   # not ramping (#13: a ramping step is out of Table 2)
         t.header.stamp.sec, t.header.stamp.nanosec = sec, nsec
         pt.publish(t)
         c = TwistStamped(); c.header.stamp.sec, c.header.stamp.nanosec = sec, nsec; c.twist.linear.x = float(k)
