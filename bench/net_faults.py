@@ -42,8 +42,9 @@ def rows(figures: dict) -> list[str]:
         for r in hit:
             c = robots[r]["commands"]
             held = (f"zero from {_fmt(c['zero_from_s'], ' s')} ({c['held']} of {c['n']} held)"
-                    if c["held"] else f"no hold ({c['n']} commands, sample age <= {_fmt(c['max_age_s'], ' s')})")
-            cmds.append(f"{r}: |v| <= {c['max_abs_v']:.2f} m/s, {held}, {c['stale_nonzero']} stale non-zero")
+                    if c["held"] else f"no hold ({c['n']} commands)")
+            cmds.append(f"{r}: max |v| {c['max_abs_v']:.2f} m/s, |w| {c['max_abs_w']:.2f} rad/s, non-zero on a sample "
+                        f"<= {_fmt(c.get('max_age_nonzero_s'), ' s')} old, {held}, {c['stale_nonzero']} stale non-zero")
         err_d = max((robots[r]["error"]["during"]["max_m"] or 0.0) for r in robots)
         err_a = max((robots[r]["error"]["after"]["max_m"] or 0.0) for r in robots)
         rec = [robots[r]["recovery"] for r in hit]
@@ -56,8 +57,17 @@ def rows(figures: dict) -> list[str]:
         local = sum(c["recorded_local"] for t, c in counts.items() if t.split("/")[1] in hit)
         out.append(f"| {f['name']} | {'; '.join(cmds)} | {err_d:.2f} / {err_a:.2f} m | {back} | "
                    f"{sum(lost.values())} of {pub} ({', '.join(f'{t.rsplit(chr(47), 1)[1]} {n}' for t, n in lost.items())}) | "
-                   f"ground {held_g}, robots' own {local} |")
+                   f"ground {held_g}, robots' own {local} | {restarted(figures, f)} |")
     return out
+
+
+def restarted(figures: dict, fault: dict) -> str:
+    """Processes restarted: the host runs beyond one per host (a killed host's second run), else none."""
+    again = [h for h in figures["hosts"] if "_" in h and h.rsplit("_", 1)[1].isdigit()]
+    if not again:
+        return "none"
+    return ", ".join(f"{h.rsplit('_', 1)[0]}'s host ({len(fault.get('killed_pids') or [])} processes killed on "
+                     f"purpose, restarted with --resume)" for h in again)
 
 
 def hosts_line(figures: dict) -> str:
@@ -94,8 +104,9 @@ def main() -> int:
             print(f"| {c} (m) | " + " | ".join(vals) + " |")
     else:
         print("| fault | robots' commands during the outage | formation error during / after | "
-              "recovery: leader back / error < 0.25 m | messages lost (to the ground recorder) | recorded |")
-        print("|---|---|---|---|---|---|")
+              "recovery: leader back / error < 0.25 m | messages lost (to the ground recorder) | recorded | "
+              "processes restarted |")
+        print("|---|---|---|---|---|---|---|")
         for kind in kinds:
             for line in rows(results[kind]):
                 print(line)

@@ -17,7 +17,7 @@ the test bed; chrony/PTP on real machines, docs/multihost.md).
   held when it was sent (the robot's own record of ``/leader/state``, or of its
   ``leader_relay`` under partial access, by receive time).
 * :func:`outage_figures`: for a window [t_down, t_up] (wall s) the commands during it
-  (their largest |v|, |w|; those sent with a sample older than ``leader_hold_s`` and
+  (their largest |v|, |w|, the largest sample age of a non-zero one; those sent with a sample older than ``leader_hold_s`` and
   their largest |v|, |w|, which must be 0), the formation error in the ``after_s``
   (4 s) before, during, and in the ``after_s`` after, the recovery (first fresh leader
   sample after t_up; the time until the error is back under ``bound_m`` for the rest
@@ -161,6 +161,7 @@ def outage_figures(m: Mission, robot_dir: Path, robot: str, t_down: float, t_up:
         "commands": {"n": len(during), "max_abs_v": max((abs(c[1]) for c in during), default=0.0),
                      "max_abs_w": max((abs(c[2]) for c in during), default=0.0),
                      "max_age_s": max((c[3] for c in during), default=0.0),
+                     "max_age_nonzero_s": max((c[3] for c in during if c[1] != 0.0 or c[2] != 0.0), default=0.0),
                      "held": len(held), "zero_from_s": None if first_zero is None else (first_zero[0] - down) / NS,
                      "stale_nonzero": sum(1 for c in stale if c[1] != 0.0 or c[2] != 0.0),
                      "stale_max_abs_v": max((abs(c[1]) for c in stale), default=0.0),

@@ -20,7 +20,8 @@ kind                faults (offsets from the task switch, s)
 ==================  =================================================================
 
 Each fault's figures, per robot: :func:`testbed.analysis.outage_figures` over the
-fault window; per host: exit status, reasons, the processes (pids unchanged: nobody
+fault window (recovery looked for in the ``AFTER_S`` = 10 s after it; Task 2 of
+``robot_links`` is 26 s so that the 5 s cut has them); per host: exit status, reasons, the processes (pids unchanged: nobody
 restarted but the killed host); the message counts (published per host, recorded on
 the ground, recorded on the robot's own computer); the ground's summary (Table 2).
 """
@@ -41,7 +42,8 @@ from .netns import NetBed
 HOSTS = ("ground", "ugv1", "ugv2", "ugv3")
 KINDS = ("clean", "robot_links", "ground", "restart", "partial", "partial_cut")
 HOLD_S = 0.5          # the controllers' leader_hold_s (default)
-TVF_S = {"clean": 8.0, "robot_links": 20.0, "ground": 14.0, "restart": 20.0, "partial": 8.0, "partial_cut": 10.0}
+AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
+TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 20.0, "partial": 8.0, "partial_cut": 10.0}
 
 
 def make_config(src: Path, dst: Path, tvf_s: float, partial: bool) -> Path:
@@ -142,7 +144,8 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
             for r in sc.robot_names:
                 d = robot_dirs[r][-1]
                 topic = f"/{r}/leader_relay" if partial else "/leader/state"
-                row["robots"][r] = analysis.outage_figures(mission, d, r, f["t_down"], f["t_up"], HOLD_S, topic)
+                row["robots"][r] = analysis.outage_figures(mission, d, r, f["t_down"], f["t_up"], HOLD_S, topic,
+                                                           after_s=AFTER_S)
         out["faults"].append(row)
     if mission is not None:
         out["summary"] = json.loads((ground / "summary.json").read_text())
