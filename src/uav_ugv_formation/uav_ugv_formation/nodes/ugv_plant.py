@@ -71,13 +71,7 @@ wall clock); ``stamps: wall`` (realtime only) stamps each step with the wall
 file instead of ``robots.initial_poses``, at zero velocity: a robot computer
 whose processes died leaves its robot standing where it was (its drive stops on
 its motor timeout), and the restarted plant rejoins the run there.
-With ``stamps: wall`` the plant keeps its robot on the wall clock: a realtime
-tick that comes late (a loaded host: ticks 0.2-0.3 s apart were seen on the
-namespace test bed at load 17 on 2 cores, and the robot ran at 0.6 of real
-time) takes every dt step of wall time not yet simulated, with the latest
-commands (a zero-order hold, as a real drive holds its last set-point), at
-most 250 steps at once, logged (throttled); the odometry goes out once, after
-the last. The command gate's clock is the wall (ROS) clock too: a
+With ``stamps: wall`` the command gate's clock is the wall (ROS) clock too: a
 command's age is its age on this host's clock (hosts in sync to well under
 ``command_max_age_s``; docs/multihost.md).
 """
@@ -108,9 +102,6 @@ from ..ros.checks import MAX_ABS_POSITION
 from ..ros.convert import StepClock, odometry, stamp_ns
 from ..ros.node_base import GraphNode, run
 from ..ros.qos import CLOCK_QOS, CONTROL_QOS, ESTOP_QOS, PHASE_QOS
-
-
-MAX_CATCHUP_STEPS = 250     # stamps: wall: at most 5 s (dt 0.02) of wall time simulated at one tick
 
 
 class UgvPlant(GraphNode):
@@ -176,7 +167,6 @@ class UgvPlant(GraphNode):
         self.k = 0
         self.done = False
         self.wall0 = time.monotonic()
-        self.rt_k0: int | None = None      # stamps: wall: the step at the first realtime tick (due_steps)
         self.step_started = time.monotonic()
         self.last_sent = 0.0
         self.late_logged = False
@@ -449,30 +439,12 @@ class UgvPlant(GraphNode):
         elif now - self.last_sent > self.resend:
             self.publish_step()
 
-    def due_steps(self) -> int:
-        """Steps to take at this realtime tick: 1; with ``stamps: wall`` every dt of wall time since the start not
-        yet simulated (at most MAX_CATCHUP_STEPS), so the robot moves in real time on a loaded host (docstring)."""
-        if not self.wall_stamps:
-            return 1
-        if self.rt_k0 is None:
-            self.rt_k0 = self.k
-        due = self.rt_k0 + int((time.monotonic() - self.wall0) / self.sc.dt) - self.k
-        if due > 5:
-            self.throttled("behind", f"the plant's timer ran late: {due} steps ({due * self.sc.dt:.2f} s) taken at "
-                                     f"once with the latest commands")
-        return max(0, min(due, MAX_CATCHUP_STEPS))
-
     def on_realtime_tick(self) -> None:
-        if self.done:
-            return
-        n = self.due_steps()
-        for _ in range(n):
+        if not self.done:
             self.step_plant()
             self.k += 1
-            if not self.check_state():
-                return
-        if n:
-            self.publish_step()
+            if self.check_state():
+                self.publish_step()
 
 
 def main(argv=None) -> int:
