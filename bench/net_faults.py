@@ -49,7 +49,7 @@ def rows(figures: dict) -> list[str]:
         err_a = max((robots[r]["error"]["after"]["max_m"] or 0.0) for r in robots)
         rec = [robots[r]["recovery"] for r in hit]
         back = ", ".join(f"{r} {_fmt(x['leader_back_s'], ' s')} / "
-                         f"{'not within 4 s' if x['error_settled_s'] is None else _fmt(x['error_settled_s'], ' s')}"
+                         f"{'not within ' + format(robots[r]['error']['after_s'], 'g') + ' s' if x['error_settled_s'] is None else _fmt(x['error_settled_s'], ' s')}"
                          for r, x in zip(hit, rec))
         lost = {t: c["lost_at_ground"] for t, c in counts.items() if t.split("/")[1] in hit}
         held_g = sum(c["recorded_ground"] for t, c in counts.items() if t.split("/")[1] in hit)
@@ -71,7 +71,10 @@ def restarted(figures: dict, fault: dict) -> str:
 
 
 def hosts_line(figures: dict) -> str:
-    return ", ".join(f"{h} {v['status']}" for h, v in figures["hosts"].items())
+    rt = figures.get("realtime_factor") or {}
+    return (", ".join(f"{h} {v['status']}" for h, v in figures["hosts"].items())
+            + "; plants' real-time factor " + ", ".join(f"{r} {_fmt(x)}" for r, x in rt.items())
+            + f"; load before {figures.get('load_before')}, after {figures.get('load')}")
 
 
 def main() -> int:
@@ -113,7 +116,8 @@ def main() -> int:
         for kind in kinds:
             print(f"{kind}: exit statuses {hosts_line(results[kind])}")
     dest = REPO / "bench" / "results" / ("net_table2.json" if a.table2 else "net_faults.json")
-    dest.write_text(json.dumps({k: {x: v[x] for x in ("faults", "hosts", "counts", "errors") if x in v}
+    dest.write_text(json.dumps({k: {x: v[x] for x in ("faults", "hosts", "counts", "errors", "realtime_factor",
+                                                       "load_before", "load") if x in v}
                                 | {"tvf": v.get("summary", {}).get("tvf")} for k, v in results.items()},
                                indent=1, default=str))
     return 0

@@ -22,6 +22,9 @@ the test bed; chrony/PTP on real machines, docs/multihost.md).
   (4 s) before, during, and in the ``after_s`` after, the recovery (first fresh leader
   sample after t_up; the time until the error is back under ``bound_m`` for the rest
   of that window, None if it is not), per robot.
+* :func:`realtime_factor`: how fast the robot's plant ran against the wall clock
+  (a loaded host slows its simulated robot; the errors then say more about the CPU
+  than the network).
 * :func:`message_counts`: per topic, published (the robot hosts' and the ground's
   stats), recorded on the ground, recorded on the robot's own computer.
 """
@@ -174,6 +177,16 @@ def outage_figures(m: Mission, robot_dir: Path, robot: str, t_down: float, t_up:
     }
 
 
+def realtime_factor(robot_bag: Path, robot: str, dt: float) -> Optional[float]:
+    """Simulated over wall time of the robot's plant: (odometry messages − 1)·dt over their stamps' span (wall
+    clock). A realtime plant steps dt per tick of its timer, so a host too loaded to tick every dt runs its robot
+    slower than the wall clock the leader flies on (1.0: real time; None: fewer than two odometry messages)."""
+    st = [s for s, _, _ in read(robot_bag, [f"/{robot}/odom"])[f"/{robot}/odom"]]
+    if len(st) < 2 or max(st) <= min(st):
+        return None
+    return (len(st) - 1) * dt / ((max(st) - min(st)) / NS)
+
+
 def published(host_dir: Path) -> dict[str, int]:
     out: dict[str, int] = {}
     for f in sorted((host_dir / "stats").glob("*.json")):
@@ -203,4 +216,5 @@ def message_counts(ground: Path, robot_dirs: Sequence[Sequence[Path]], robots: S
     return out
 
 
-__all__ = ["Mission", "commands", "formation_error", "message_counts", "outage_figures", "published", "read"]
+__all__ = ["Mission", "commands", "formation_error", "message_counts", "outage_figures", "published", "read",
+           "realtime_factor"]

@@ -56,6 +56,14 @@ def make_config(src: Path, dst: Path, tvf_s: float, partial: bool) -> Path:
     return dst
 
 
+def _load() -> list[float]:
+    """The machine's load averages (1, 5, 15 min) when the figures were taken (/proc/loadavg)."""
+    try:
+        return [float(x) for x in Path("/proc/loadavg").read_text().split()[:3]]
+    except (OSError, ValueError):
+        return []
+
+
 def _at(t_wall: float) -> None:
     """Sleep until wall time ``t_wall`` (a fault's schedule: when it happens, not whether it worked)."""
     left = t_wall - time.time()
@@ -76,6 +84,7 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
     run = MultiHostRun(bed, config, root, domain, options=("--case", "2"))
     faults: list[dict[str, Any]] = []
     started = time.time()
+    load_before = _load()
     bed.up()
     try:
         for h in HOSTS:
@@ -122,7 +131,10 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
     finally:
         run.stop()
         bed.down()
-    return _figures(kind, root, sc, run, faults, statuses)
+    figures = _figures(kind, root, sc, run, faults, statuses)
+    figures["load_before"] = load_before
+    (root / "figures.json").write_text(json.dumps(figures, indent=2, default=str))
+    return figures
 
 
 def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dict], statuses: dict) -> dict:
@@ -155,6 +167,9 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
             out["errors"][r] = {"max_m": float(e.max()) if e.size else None,
                                 "mean_m": float(e.mean()) if e.size else None,
                                 "final_2s_max_m": float(e[t > t[-1] - 2 * analysis.NS].max()) if e.size else None}
+    out["realtime_factor"] = {r: analysis.realtime_factor(d / "bag", r, sc.dt) for r in sc.robot_names
+                              for d in robot_dirs[r][-1:]}
+    out["load"] = _load()
     out["counts"] = analysis.message_counts(ground, [robot_dirs[r] for r in sc.robot_names], sc.robot_names)
     (root / "figures.json").write_text(json.dumps(out, indent=2, default=str))
     return out
