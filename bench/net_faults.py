@@ -43,10 +43,15 @@ def rows(figures: dict) -> list[str]:
             c = robots[r]["commands"]
             held = (f"zero from {_fmt(c['zero_from_s'], ' s')} ({c['held']} of {c['n']} held)"
                     if c["held"] else f"no hold ({c['n']} commands)")
-            cmds.append(f"{r}: max |v| {c['max_abs_v']:.2f} m/s, |w| {c['max_abs_w']:.2f} rad/s, non-zero on a sample "
+            cmds.append(f"{r}: max \\|v\\| {c['max_abs_v']:.2f} m/s, \\|w\\| {c['max_abs_w']:.2f} rad/s, non-zero on a sample "
                         f"<= {_fmt(c.get('max_age_nonzero_s'), ' s')} old, {held}, {c['stale_nonzero']} stale non-zero")
-        err_d = max((robots[r]["error"]["during"]["max_m"] or 0.0) for r in robots)
-        err_a = max((robots[r]["error"]["after"]["max_m"] or 0.0) for r in robots)
+        def worst(rs, window):
+            vals = [robots[r]["error"][window]["max_m"] for r in rs]
+            vals = [v for v in vals if v is not None and v == v]
+            return max(vals) if vals else None
+        others = [r for r in robots if r not in hit]
+        err = f"{_fmt(worst(hit, 'during'))} / {_fmt(worst(hit, 'after'))} m" + (
+            f" (others {_fmt(worst(others, 'during'))} / {_fmt(worst(others, 'after'))} m)" if others else "")
         rec = [robots[r]["recovery"] for r in hit]
         back = ", ".join(f"{r} {_fmt(x['leader_back_s'], ' s')} / "
                          f"{'not within ' + format(robots[r]['error']['after_s'], 'g') + ' s' if x['error_settled_s'] is None else _fmt(x['error_settled_s'], ' s')}"
@@ -55,7 +60,7 @@ def rows(figures: dict) -> list[str]:
         held_g = sum(c["recorded_ground"] for t, c in counts.items() if t.split("/")[1] in hit)
         pub = sum(c["published"] for t, c in counts.items() if t.split("/")[1] in hit)
         local = sum(c["recorded_local"] for t, c in counts.items() if t.split("/")[1] in hit)
-        out.append(f"| {f['name']} | {'; '.join(cmds)} | {err_d:.2f} / {err_a:.2f} m | {back} | "
+        out.append(f"| {f['name']} | {'; '.join(cmds)} | {err} | {back} | "
                    f"{sum(lost.values())} of {pub} ({', '.join(f'{t.rsplit(chr(47), 1)[1]} {n}' for t, n in lost.items())}) | "
                    f"ground {held_g}, robots' own {local} | {restarted(figures, f)} |")
     return out

@@ -312,6 +312,12 @@ class Supervisor:
         return p.nodes[0] if len(p.nodes) == 1 else f"{p.label} [{', '.join(p.nodes)}]"
 
     def _check_procs(self, now: float) -> Optional[Fault]:
+        if self.plan.end_on_clean_exit and not self.watch.done and self.graph_procs \
+                and all(p.poll() == 0 for p in self.graph_procs):
+            # a robot host (run_host.sh): its nodes exit 0 only on phase DONE, which reached them; the
+            # supervisor's own copy of the phase may still be on its way over a starved link
+            self.watch.done, self.done_wall = True, now
+            self.say("[run] the host's nodes saw the end of the run (phase DONE) and exited")
         for p in self.plan.procs:
             rc = p.poll()
             if rc is None:

@@ -36,6 +36,9 @@ the controller relays it on its own ``leader_relay`` and judges it by the
 same rules (validity, ``leader_hold_s`` from the leader's own stamp, the
 extrapolation to the step's time; :mod:`core.leader_relay`).
 
+Exits on the shape's PHASE_DONE; with ``exit_on_phase`` (false; true on
+``run_host.sh``'s robot computers) on ``/formation/phase`` DONE too.
+
 Plain Twist output carries no stamp, so it is for realtime use (a real robot
 bridge), not lockstep.
 """
@@ -46,6 +49,7 @@ from typing import Optional
 import numpy as np
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
+from std_msgs.msg import UInt8
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
 from ..core.errors import ScenarioError
@@ -57,7 +61,7 @@ from ..ros.convert import (StepClock, cmd_vel, leader_planar, odometry_state, ro
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
 from ..ros.leader_relay import partial_access, relay_input
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS
 
 ODOM, SHAPE, LEADER = "odom", "shape", "leader"
 LEADER_HOLD_S = 0.5      # default leader_hold_s (the broadcaster holds the formation's time on the same rule)
@@ -71,6 +75,7 @@ class FormationController(GraphNode):
         self.declare_parameter("leader_hold_s", LEADER_HOLD_S)
         self.declare_parameter("leader_wait_s", 0.5)
         self.declare_parameter("base_frame", "")
+        self.declare_parameter("exit_on_phase", False)
         sc = self.sc
         self.robot = robot_from_namespace(self.get_namespace(), str(self.get_parameter("robot").value))
         if self.robot not in sc.robot_names:
@@ -98,6 +103,14 @@ class FormationController(GraphNode):
                   subscribe=not partial),
         ], self.step, observe=self.observe)
         self.relay = relay_input(self, self.robot, self.inputs, LEADER)   # None: every robot hears the leader
+        # exit_on_phase (run_host.sh's robot computers): the end of the run also from the latched phase, as the
+        # plant and the torque loop take it; on a starved link it gets through when the last shape does not
+        if bool(self.get_parameter("exit_on_phase").value):
+            self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
+
+    def on_phase(self, msg: UInt8) -> None:
+        if msg.data == PHASE_DONE:
+            self.request_exit(0)
 
     def observe(self, name: str, msg) -> None:
         if name == SHAPE and msg.phase == PHASE_DONE:

@@ -27,6 +27,12 @@ Hosts (docs/multihost.md):
   was down. Watched: ``/R/cmd_vel`` (the host's clock), ``/R/odom``,
   ``/R/wheel_torques``.
 
+A robot host's run ends when its nodes have all exited 0 (they exit only on
+``/formation/phase`` DONE, latched, so it reached them) even if the
+supervisor's own copy of the phase has not arrived yet: at 256 kbit/s on the
+ground station's link it came after the nodes had gone, and the silence of
+their topics was judged a node failure (``Plan.end_on_clean_exit``).
+
 Every host runs realtime on the wall clock (``use_sim_time`` false). Each
 host's duplicate check covers its own nodes and topics only, and a duplicate
 must persist for ``dupe_persist_s`` (the discovery lease of
@@ -138,7 +144,7 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
     matched = f"/{r}/recorder/matched"
     plant = ["-p", "publish_clock:=false", "-p", "stamps:=wall", "-p", f"state_file:={out / 'state.json'}",
              "-p", f"resume:={'true' if opts.resume else 'false'}", "-p", f"wait_for_graph_s:={opts.join_s!r}",
-             "-p", f"wait_for_recorder:={'true' if opts.record else 'false'}"]
+             "-p", f"wait_for_recorder:={'true' if opts.record else 'false'}", "-p", "exit_on_phase:=true"]
     if opts.record:
         procs.append(_recorder(opts, sc, scripts, out, robot_topics(sc, r), "-r", f"__ns:=/{r}",
                                "-r", f"{topics.RECORDER_MATCHED}:={matched}"))
@@ -148,7 +154,9 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
         procs.append(Proc(f"{r}/ugv_plant", [str(scripts / "run_ugv_plant.sh"), "--ns", r, *base, *plant,
                                              "-p", f"robots:=['{r}']", "-r", f"{topics.RECORDER_MATCHED}:={matched}"],
                           logs / f"{r}_ugv_plant.log", (nodes[0],)))
-        procs += [Proc(f"{r}/{k}", [str(scripts / f"run_{k}.sh"), "--ns", r, *base], logs / f"{r}_{k}.log",
+        procs += [Proc(f"{r}/{k}", [str(scripts / f"run_{k}.sh"), "--ns", r, *base,
+                                    *(["-p", "exit_on_phase:=true"] if k == "formation_controller" else [])],
+                       logs / f"{r}_{k}.log",
                        (f"/{r}/{k}",)) for k in per_robot]
     else:
         procs.append(Proc(f"{r} (plant, controller{', torque loop' if sc.case == 2 else ''}, one process)",
@@ -166,7 +174,7 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
     if _relays(sc):
         writers[topics.robot_topic(r, LEADER_RELAY)] = f"/{r}/formation_controller"
     return Plan(procs, watched, writers, None, out / "bag" if opts.record else None, host=r, estop_robots=(r,),
-                own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S)
+                own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S, end_on_clean_exit=True)
 
 
 def _discovery_server(scripts: Path, host: str, port: str) -> list[str]:

@@ -52,6 +52,7 @@ class Plan:
     estop_robots: Optional[tuple[str, ...]] = None
     own_nodes: Optional[frozenset[str]] = None
     dupe_persist_s: float = 0.0
+    end_on_clean_exit: bool = False   # a robot host: every graph process exited 0 (they saw phase DONE) ends the run
     env: dict[str, Optional[str]] = field(default_factory=dict)    # changes to the processes' environment (None: unset)
 
     @property

@@ -14,7 +14,8 @@ kind                faults (offsets from the task switch, s)
 ``ground``          the ground station's link down 2 s at 2; then from 8 to the end
                     limited to 256 kbit/s (tbf, both ways)
 ``restart``         every process of ugv2's host SIGKILLed at 3, the host restarted at
-                    once with ``--resume`` (its plant from its last saved state)
+                    once with ``--resume`` (its plant from its last saved state);
+                    Task 2 30 s: the restart took 17 s at load 13
 ``partial``         ``network.leader_access: [ugv1]`` (ugv2, ugv3 through relays), no fault
 ``partial_cut``     the same, ugv1's link down 2 s at 3
 ==================  =================================================================
@@ -43,7 +44,7 @@ HOSTS = ("ground", "ugv1", "ugv2", "ugv3")
 KINDS = ("clean", "robot_links", "ground", "restart", "partial", "partial_cut")
 HOLD_S = 0.5          # the controllers' leader_hold_s (default)
 AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
-TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 20.0, "partial": 8.0, "partial_cut": 10.0}
+TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 30.0, "partial": 8.0, "partial_cut": 10.0}
 
 
 def make_config(src: Path, dst: Path, tvf_s: float, partial: bool) -> Path:
