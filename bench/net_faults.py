@@ -41,6 +41,10 @@ def rows(figures: dict) -> list[str]:
         cmds = []
         for r in hit:
             c = robots[r]["commands"]
+            if c["n"] == 0:
+                cmds.append(f"{r}: none (its computer was down; the robot stood, a real drive stops on its motor "
+                            f"timeout)")
+                continue
             held = (f"zero from {_fmt(c['zero_from_s'], ' s')} ({c['held']} of {c['n']} held)"
                     if c["held"] else f"no hold ({c['n']} commands)")
             cmds.append(f"{r}: max \\|v\\| {c['max_abs_v']:.2f} m/s, \\|w\\| {c['max_abs_w']:.2f} rad/s, non-zero on a sample "

@@ -264,9 +264,16 @@ def _hosts_ok(f: dict, allow: tuple[str, ...] = ()) -> None:
         assert all(p["status"] == 0 for p in h["processes"].values()), (out, h["processes"])
 
 
-def _no_stale_command(fault: dict) -> None:
+def _no_stale_command(fault: dict, observer: bool = True) -> None:
+    """No non-zero command on a leader sample older than leader_hold_s: by the controller's own stale flag, and
+    (``observer``) by the ages the robot's recorder saw. The observer is exact while the link is down (nothing
+    reaches any reader of the host); on a starved link its reader misses samples the controller's got (seen:
+    a 1.5e-4 m/s ramp-in command on a sample the recorder had not received)."""
     for r, x in fault["robots"].items():
         c = x["commands"]
+        assert c["flagged_nonzero"] == 0, (r, c)
+        if not observer:
+            continue
         assert c["stale_nonzero"] == 0 and c["stale_max_abs_v"] == 0.0 and c["stale_max_abs_w"] == 0.0, (r, c)
         assert c["max_age_nonzero_s"] <= HOLD_S + MARGIN_S, (r, c)     # moved only on a sample this fresh
 
@@ -335,7 +342,7 @@ def test_ground_station_link_down_then_limited_to_256_kbit(campaign):
     _ground_diverged_by(f, tuple(NAMES))    # every robot stood ~1.5 s while the leader flew on
     down, limited = f["faults"]
     _no_stale_command(down)
-    _no_stale_command(limited)
+    _no_stale_command(limited, observer=False)
     for r, x in down["robots"].items():  # every robot lost the leader: held zero, then took it up again
         assert x["commands"]["held"] > 0 and x["recovery"]["leader_back_s"] is not None, (r, x)
         assert x["commands"]["age_at_zero_s"] >= HOLD_S - MARGIN_S, (r, x["commands"])
@@ -349,9 +356,9 @@ def test_robot_host_killed_and_restarted_rejoins(campaign):
     _hosts_ok(f, allow=("ugv2", "ground"))     # the killed run of ugv2 has no verdict; its restart (ugv2_1) has
     _ground_diverged_by(f, tuple(NAMES))      # ugv2 stood while its host restarted (~5-17 s: the load)
     _no_stale_command(fault)
-    _own_record_complete(f, robots=("ugv1", "ugv3"))
-    resumed = f["counts"]["/ugv2/odom"]
-    assert resumed["recorded_local"] > resumed["published"] > 0     # the killed run's bag and the restart's
+    _own_record_complete(f)              # ugv2: the killed run's bag counts as what it published
+    assert f["realtime_factor"]["ugv2"] is not None       # the restarted plant stepped: odometry in its own bag
+    assert f["counts"]["/ugv2/odom"]["recorded_ground"] > 0
 
 
 def test_partial_access_ugv1_cut_others_predict_then_hold(campaign):

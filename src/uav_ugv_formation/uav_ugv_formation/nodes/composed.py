@@ -94,7 +94,8 @@ def main(argv: Optional[list[str]] = None) -> int:
             if kind == "ugv_plant":
                 ros += ["-p", f"robots:=['{robot}']"]
         factories.append(partial(classes[kind], cli_args=ros, use_global_arguments=False))
-    return run_many(factories, argv=[sys.argv[0]])
+    hosts = [n for n in args.nodes if n.startswith("host@")]
+    return run_many(factories, argv=[sys.argv[0]], end_together=bool(hosts))
 
 
 if __name__ == "__main__":

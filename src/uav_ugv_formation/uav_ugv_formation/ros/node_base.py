@@ -169,14 +169,19 @@ def run(factory: Callable[[], GraphNode], argv: Optional[list[str]] = None) -> i
     return run_many([factory], argv)
 
 
-def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]] = None) -> int:
+def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]] = None,
+             end_together: bool = False) -> int:
     """Several nodes in one process with one executor (composition), messages between
     them intra-process (:mod:`ros.intra`).
 
     Spins until every node has asked to exit, or SIGINT/SIGTERM; the exit code
     is the most severe of the nodes' codes (:func:`core.status.most_severe`:
     a composed process whose plant diverged (6) and whose other node failed (4)
-    exits 4). A bad scenario or parameter in any node: exit 2.
+    exits 4). A bad scenario or parameter in any node: exit 2. ``end_together``
+    (a robot computer across hosts, ``composed host@R``): the first node to
+    exit 0 (it saw the end of the run) ends the others with 0 too: over a
+    starved link the latched phase DONE reached the torque loop's reader and
+    not the plant's for over 6 s.
     """
     rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {"sig": None}
@@ -220,6 +225,11 @@ def run_many(factories: list[Callable[[], GraphNode]], argv: Optional[list[str]]
         gc.freeze()
         while rclpy.ok() and stop["sig"] is None and any(n.exit_code is None for n in nodes):
             executor.spin_once(timeout_sec=0.05)
+            if end_together and any(n.exit_code == 0 for n in nodes):
+                for node in nodes:
+                    if node.exit_code is None:
+                        node.get_logger().info("the run is over for this robot computer (another node saw the end)")
+                        node.request_exit(0)
             for node in nodes:     # a node that is done leaves the executor (and says goodbye) at once
                 if node.exit_code is not None and node in executor.get_nodes():
                     node.on_shutdown()

@@ -18,7 +18,8 @@ the test bed; chrony/PTP on real machines, docs/multihost.md).
   ``leader_relay`` under partial access, by receive time).
 * :func:`outage_figures`: for a window [t_down, t_up] (wall s) the commands during it
   (their largest |v|, |w|, the largest sample age of a non-zero one; those sent with a sample older than ``leader_hold_s`` and
-  their largest |v|, |w|, which must be 0), the formation error in the ``after_s``
+  their largest |v|, |w|, which must be 0; and, by the controller's own judgement, the
+  non-zero commands of a step whose tracking state says ``leader_stale``: 0), the formation error in the ``after_s``
   (4 s) before, during, and in the ``after_s`` after, the recovery (first fresh leader
   sample after t_up; the time until the error is back under ``bound_m`` for the rest
   of that window, None if it is not), per robot.
@@ -149,6 +150,9 @@ def outage_figures(m: Mission, robot_dir: Path, robot: str, t_down: float, t_up:
     stale = [c for c in during if c[3] > hold_s + margin_s]
     held = [c for c in during if c[3] > hold_s]
     fresh_after = next((c for c in cmds if c[0] > up and c[3] <= hold_s), None)
+    flags = {st: bool(msg.leader_stale) for st, _, msg in read(robot_dir / "bag", [f"/{robot}/tracking"])[
+        f"/{robot}/tracking"]}
+    flagged = [c for c in during if flags.get(c[0]) and (c[1] != 0.0 or c[2] != 0.0)]
     t, e = formation_error(m, robot_dir / "bag", robot)
     late = up + int(after_s * NS)
     before, dur, after = e[(t < down) & (t >= down - int(after_s * NS))], e[(t >= down) & (t <= up)], \
@@ -169,7 +173,8 @@ def outage_figures(m: Mission, robot_dir: Path, robot: str, t_down: float, t_up:
                      "age_at_zero_s": None if first_zero is None else first_zero[3],
                      "stale_nonzero": sum(1 for c in stale if c[1] != 0.0 or c[2] != 0.0),
                      "stale_max_abs_v": max((abs(c[1]) for c in stale), default=0.0),
-                     "stale_max_abs_w": max((abs(c[2]) for c in stale), default=0.0)},
+                     "stale_max_abs_w": max((abs(c[2]) for c in stale), default=0.0),
+                     "flagged_nonzero": len(flagged)},
         "error": {"before": _stats(before), "during": _stats(dur), "after": _stats(after), "after_s": after_s,
                   "final_2s": _stats(e[t > t[-1] - 2 * NS]) if t.size else _stats(e[:0])},
         "recovery": {"leader_back_s": None if fresh_after is None else (fresh_after[0] - up) / NS,
@@ -189,24 +194,22 @@ def realtime_factor(robot_bag: Path, robot: str, dt: float) -> Optional[float]:
 
 
 def published(host_dir: Path) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for f in sorted((host_dir / "stats").glob("*.json")):
-        try:
-            for topic, n in json.loads(f.read_text())["published"].items():
-                out[topic] = out.get(topic, 0) + int(n)
-        except (OSError, ValueError, KeyError):
-            continue
-    return out
+    """Messages published per topic by a host's nodes (their stats files; the supervisor's own count)."""
+    from ..cli.run_scenario import published_counts
+
+    return published_counts(host_dir / "stats")
 
 
 def message_counts(ground: Path, robot_dirs: Sequence[Sequence[Path]], robots: Sequence[str]) -> dict[str, dict]:
-    """Per robot topic: published (summed over the robot's host runs: a killed run wrote no counts), recorded on
+    """Per robot topic: published (summed over the robot's host runs; a killed run wrote no counts: its own
+    recorder's, a lower bound), recorded on
     the ground, recorded on the robot's own computer (summed over its runs)."""
     g = count_messages(ground / "bag")
     out: dict[str, dict] = {}
     for dirs, r in zip(robot_dirs, robots):
         for d in dirs:
-            pub, local = published(d), count_messages(d / "bag")
+            local = count_messages(d / "bag")
+            pub = published(d) or local      # a killed run wrote no stats: what its own recorder holds
             for topic in sorted(t for t in {*pub, *local} if t.startswith(f"/{r}/")):
                 row = out.setdefault(topic, {"published": 0, "recorded_local": 0,
                                              "recorded_ground": g.get(topic, 0)})
