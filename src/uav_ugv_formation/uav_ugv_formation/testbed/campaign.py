@@ -44,7 +44,7 @@ HOSTS = ("ground", "ugv1", "ugv2", "ugv3")
 KINDS = ("clean", "robot_links", "ground", "restart", "partial", "partial_cut")
 HOLD_S = 0.5          # the controllers' leader_hold_s (default)
 AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
-TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 30.0, "partial": 8.0, "partial_cut": 10.0}
+TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0}
 
 
 def make_config(src: Path, dst: Path, tvf_s: float, partial: bool) -> Path:
