@@ -169,6 +169,27 @@ def test_freshest_sample_wins_whatever_the_order():
     assert freshest([None, None]) is None
 
 
+def test_relay_judges_samples_by_validity_clock_and_freshness():
+    """Max-consensus on the stamp with the input policy's validity first and no sample from the future."""
+    from uav_ugv_formation.core.leader_relay import FUTURE, OLDER, TAKE, UNUSABLE, judge_sample
+
+    hold, now = 500_000_000, 10_000_000_000
+    assert judge_sample(now - 20_000_000, now, now - 40_000_000, hold, True) == TAKE
+    assert judge_sample(now - 40_000_000, now, now - 40_000_000, hold, True) == OLDER     # the same sample again
+    assert judge_sample(now - 60_000_000, now, now - 40_000_000, hold, True) == OLDER     # came the long way round
+    assert judge_sample(now - 20_000_000, now, now - 40_000_000, hold, False) == UNUSABLE  # never relayed
+    assert judge_sample(now + hold, now, -1, hold, True) == TAKE                         # a clock offset within hold
+    assert judge_sample(now + hold + 1, now, -1, hold, True) == FUTURE
+    assert judge_sample(now - 3 * hold, now, -1, hold, True) == TAKE     # stale, but the freshest: the step holds zero
+    taken, order = -1, [5, 9, 2, 9, 7, 12]                               # a stream: only increasing stamps are taken
+    kept = []
+    for t in order:
+        if judge_sample(t, 100, taken, hold, True) == TAKE:
+            taken = t
+            kept.append(t)
+    assert kept == [5, 9, 12]
+
+
 def _leader_task2(sc):
     """The Sec. 7.1 leader flown over Task 2 (its own dynamics, as the batch simulator flies it)."""
     from uav_ugv_formation.core.quadrotor import leader_from_config

@@ -156,6 +156,26 @@ def freshest(samples: Iterable[Optional[LeaderSample]]) -> Optional[LeaderSample
     return best
 
 
+TAKE, UNUSABLE, FUTURE, OLDER = "take", "unusable", "future", "older"
+
+
+def judge_sample(stamp_ns: int, now_ns: int, taken_ns: int, hold_ns: int, usable: bool) -> str:
+    """What a robot does with a leader sample offered to it (``ros.leader_relay.RelayInput.offer``):
+
+    * ``UNUSABLE``: it failed the leader input's validity check: handed to the input policy (counted,
+      the input distrusted), never relayed;
+    * ``FUTURE``: stamped more than ``hold_ns`` ahead of this host's clock ``now_ns``: refused (it would
+      win the max-consensus for ever);
+    * ``OLDER``: not fresher than the freshest taken so far (``taken_ns``): ignored;
+    * ``TAKE``: the freshest: the controller's leader input, relayed on at once. All times [ns].
+    """
+    if not usable:
+        return UNUSABLE
+    if stamp_ns - now_ns > hold_ns:
+        return FUTURE
+    return OLDER if stamp_ns <= taken_ns else TAKE
+
+
 def predict(sample: LeaderSample, t_ns: int) -> LeaderPlanar:
     """The leader state at ``t_ns`` [ns] predicted from ``sample`` at constant p̈, ψ̈ (module docstring)."""
     return sample.state.extrapolated((t_ns - sample.stamp_ns) * 1e-9)
@@ -177,5 +197,5 @@ def jerk_bounds(times: np.ndarray, acc: np.ndarray, yaw_acc: np.ndarray) -> tupl
     return float(jerk.max(initial=0.0)), float(yaw_jerk.max(initial=0.0))
 
 
-__all__ = ["LeaderAccess", "LeaderSample", "freshest", "full_access", "hops", "jerk_bounds", "parse_network",
-           "predict", "prediction_bound"]
+__all__ = ["FUTURE", "OLDER", "TAKE", "UNUSABLE", "LeaderAccess", "LeaderSample", "freshest", "full_access", "hops",
+           "jerk_bounds", "judge_sample", "parse_network", "predict", "prediction_bound"]

@@ -34,6 +34,7 @@ from typing import Any, Optional
 from uav_ugv_msgs.msg import LeaderState as LeaderStateMsg
 
 from ..core.errors import ScenarioError
+from ..core.leader_relay import FUTURE, OLDER, UNUSABLE, judge_sample
 from . import topics
 from .checks import memo_check
 from .convert import stamp_ns
@@ -71,16 +72,18 @@ class RelayInput:
 
     def offer(self, msg: LeaderStateMsg, source: str) -> bool:
         """A leader state from ``source`` ("leader" or a neighbour); True if it was taken (and relayed on)."""
-        if self.spec.check is not None and memo_check(msg, self.spec.check):
-            self.inputs.put(self.name, msg)        # the policy logs, counts and distrusts it; not relayed
-            return False
+        usable = self.spec.check is None or not memo_check(msg, self.spec.check)
         t = stamp_ns(msg.header.stamp)
         now = self.node.get_clock().now().nanoseconds
-        if t - now > self.hold_ns:
-            self.inputs.reject(self.name, "future", f"from {source}: stamped {(t - now) * 1e-9:.3f} s ahead of "
-                                                     f"this host's clock (> leader_hold_s): refused, not relayed")
+        verdict = judge_sample(t, now, self.relayed_ns, self.hold_ns, usable)
+        if verdict == UNUSABLE:
+            self.inputs.put(self.name, msg)        # the policy logs, counts and distrusts it; not relayed
             return False
-        if t <= self.relayed_ns:
+        if verdict == FUTURE:
+            self.inputs.reject(self.name, "future", f"from {source}: stamped {(t - now) * 1e-9:.3f} s ahead of "
+                                                    f"this host's clock (> leader_hold_s): refused, not relayed")
+            return False
+        if verdict == OLDER:
             return False
         self.relayed_ns = t
         self.sources[source] = self.sources.get(source, 0) + 1
