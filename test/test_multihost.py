@@ -384,7 +384,8 @@ def test_robot_host_killed_and_restarted_rejoins(campaign):
 
 def test_partial_access_ugv1_cut_others_predict_then_hold(campaign):
     f = campaign("partial_cut")
-    _hosts_ok(f)
+    _hosts_ok(f, allow=("ground",))
+    _ground_diverged_by(f, tuple(NAMES))     # all three stood: ugv1 cut, the others behind its relay
     fault = f["faults"][0]
     _no_stale_command(fault)
     for r in ("ugv2", "ugv3"):           # through ugv1 only: a bounded prediction, then zero at leader_hold_s

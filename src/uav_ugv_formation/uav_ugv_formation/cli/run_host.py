@@ -45,6 +45,8 @@ missing ones (and a robot's plant for the ground station). Files in DIR
 ``logs/``, ``stats/``, ``counts.json``, ``run.json`` with ``host``), plus
 ``summary.json`` on the ground station, ``state.json`` on a robot host.
 
+``--silence-s`` is 12 s here (6 s in ``run_scenario.sh``): a robot computer's
+process that saw the end leaves in up to 6 s over a starved link.
 ``--allow-publisher NODE`` (repeatable): as ``run_scenario.sh``'s, the
 publishers of that fully qualified node (a fault injector) are no duplicate.
 
@@ -67,6 +69,10 @@ from ..supervisor.plan import scripts_dir
 from .run_scenario import Options, UsageError, _node_name, _Parser, _positive, prepare_out, run_plan
 
 PROG = "run_host.sh"
+# --silence-s across hosts: a robot computer's process whose nodes saw the end leaves in up to 3 x 2 s (each node
+# waits 2 s for its subscribers' acknowledgements, ros.node_base; over a starved link the ground's recorder never
+# acknowledges), and its silent topics then were a false node failure at run_scenario's 6 s
+SILENCE_S = 12.0
 
 
 @dataclass
@@ -112,7 +118,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     ap.add_argument("--fastdds-profile", default="")
     ap.add_argument("--resume", default="")
     ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
-    for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
+    for opt, default in (("--stall-s", 4.0), ("--silence-s", SILENCE_S), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0), ("--join-s", 60.0)):
         ap.add_argument(opt, type=_positive(opt), default=default)
     a = ap.parse_args(list(argv))
