@@ -350,7 +350,7 @@ def test_robot_links_down_for_half_two_and_five_seconds(campaign):
     _own_record_complete(f)
     lost = {t: c["lost_at_ground"] for t, c in f["counts"].items()}
     assert lost["/ugv3/odom"] > 100 and lost["/ugv2/odom"] > 20      # 5 s and 2 s at 50 Hz, less what was resent
-    assert all(c["recorded_ground"] > 0 for c in f["counts"].values())
+    assert all(c["recorded_ground"] > 0 for c in f["counts"].values() if c["published"] > 0)   # estop: none sent
 
 
 def test_robot_links_formation_recovers(campaign):
