@@ -83,8 +83,9 @@ def _filled(cls, rng):
 
 def _plain(x):
     """rclpy / mcap_ros2 message -> nested plain python (for comparison)."""
-    if hasattr(x, "get_fields_and_field_types"):
-        return {f: _plain(getattr(x, f)) for f in x.get_fields_and_field_types()}
+    if hasattr(x, "get_fields_and_field_types"):     # rclpy: a single `byte` (octet) is bytes of length 1
+        return {f: (getattr(x, f)[0] if tn == "octet" else _plain(getattr(x, f)))
+                for f, tn in x.get_fields_and_field_types().items()}
     if hasattr(x, "__slots__") and not isinstance(x, (str, bytes)):
         return {f: _plain(getattr(x, f)) for f in x.__slots__ if not f.startswith("_")}
     if isinstance(x, (list, tuple, array.array, np.ndarray, bytes)):
@@ -162,7 +163,7 @@ def test_metadata_yaml_matches_file(case2):
     assert meta["starting_time"]["nanoseconds_since_epoch"] == st.message_start_time
     assert meta["duration"]["nanoseconds"] == st.message_end_time - st.message_start_time
     by_topic = {c.topic: (c, st.channel_message_counts[c.id]) for c in summ.channels.values()}
-    assert set(by_topic) == set(graph.graph_topics(list(sc.robot_names)))
+    assert set(by_topic) == set(graph.graph_topics(list(sc.robot_names), viz=False))
     share = {p: Path(ts.share_msg_dir(p.split("/")[0])) for p in set(graph.TYPES.values())}
     for t in meta["topics_with_message_count"]:
         tm = t["topic_metadata"]

@@ -146,7 +146,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
                        discovery=a.discovery, serve_discovery=a.serve_discovery or "", domain_id=a.domain_id,
                        fastdds_profile=str(Path(a.fastdds_profile).resolve()) if a.fastdds_profile else "",
                        resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s,
-                       allow_publishers=tuple(a.allow_publisher))
+                       allow_publishers=tuple(a.allow_publisher), viz="none")     # no 3-D view across hosts
 
 
 def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[str]]:

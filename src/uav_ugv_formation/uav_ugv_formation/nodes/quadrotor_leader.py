@@ -55,7 +55,7 @@ from ..ros.checks import shape_problem
 from ..ros.convert import StepClock, leader_msg, stamp_ns, time_msg
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CLOCK_QOS, CONTROL_QOS
+from ..ros.qos import CLOCK_QOS, CONTROL_QOS, RECORDED_QOS
 
 SHAPE = "shape"
 
@@ -77,7 +77,7 @@ class QuadrotorLeaderNode(GraphNode):
         self.leader = leader_from_config(sc.leader, sc.dt)
         self.k = 0                      # step of self.leader.state
         self.stepped = False            # has this process advanced the leader yet (restart detection)
-        self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, CONTROL_QOS)
+        self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
             Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, required=self.mode == "lockstep",
                   trigger=True, check=shape_problem, reaction="not advancing on it"),

@@ -33,7 +33,7 @@ from ..ros.checks import odometry_problem
 from ..ros.convert import StepClock, odometry_state, robot_from_namespace, wheel_torques_msg
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, PHASE_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, RECORDED_QOS
 
 CMD, ODOM = "cmd", "odom"
 
@@ -50,7 +50,7 @@ class TorqueControllerNode(GraphNode):
         self.loop = RobustTorqueController(sc.ugv, friction_models(sc)[j], sc.torque, sc.limits)
         self.clock = StepClock(sc.dt)
         self.frame = f"{self.robot}/base_link"
-        self.pub = self.create_publisher(WheelTorques, topics.WHEEL_TORQUES, CONTROL_QOS)
+        self.pub = self.create_publisher(WheelTorques, topics.WHEEL_TORQUES, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
             Input(CMD, TwistStamped, topics.CMD_VEL, CONTROL_QOS, trigger=True, reaction="zero torque"),
             Input(ODOM, Odometry, topics.ODOM, CONTROL_QOS, check=odometry_problem,

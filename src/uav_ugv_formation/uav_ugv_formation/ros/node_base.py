@@ -15,9 +15,22 @@ is the guarantee that none slips through.
 
 Parameters every node has: ``scenario``, ``case`` (0: the scenario's), ``mode``
 (lockstep | realtime), ``stats_dir``, and the input policy's (``ros.inputs``)
-``input_poll_s`` (0.02 s), ``invalid_wait_s`` (0.5 s) and ``invalid_hold_s`` (0.5 s).
+``input_poll_s`` (0.02 s), ``invalid_wait_s`` (0.5 s) and ``invalid_hold_s`` (0.5 s),
+and ``recorder_node``, ``recorder_match_s`` (below).
 ``run_many``: the same for several nodes in one process (composition), with
 :mod:`ros.intra` between them.
+
+Published counts (what the supervisor compares with the bag): every message a
+:class:`GraphNode`'s publisher sends (not one refused as non-finite) is counted per topic. With parameter ``recorder_node``
+(e.g. ``/recorder``; default ``''``: no wait), the first message of each publisher
+waits (at most ``recorder_match_s``, 3 s, then one warning) until this writer has
+matched that node's subscription of the topic: DDS matching is two-sided and the
+recorder can only report its readers' side (``/recorder/matched``); a writer that
+learns of the recorder's reader later than the plant's 0.5 s settle time sent its
+first messages past the bag (seen: steps 0-4 of the shape and three robots' commands
+lost, a run whose live-view process started at the same time). The wait reads the
+graph (the reader is known to this participant, which pairs it with the writer in the
+same discovery step) and then the writer's matched count; it needs no spinning.
 """
 from __future__ import annotations
 
@@ -60,6 +73,11 @@ class GraphNode(Node):
         self.declare_parameter("input_poll_s", 0.02)    # ros.inputs: period of the lockstep wait checks
         self.declare_parameter("invalid_wait_s", 0.5)   # ros.inputs: wait for a usable message after an unusable one
         self.declare_parameter("invalid_hold_s", 0.5)   # ros.inputs, realtime: distrust a sensor this long after garbage
+        self.declare_parameter("recorder_node", "")   # first message of each topic: wait for its writer-side match
+        self.declare_parameter("recorder_match_s", 3.0)
+        self._recorder = str(self.get_parameter("recorder_node").value)
+        self._recorder_match_s = float(self.get_parameter("recorder_match_s").value)
+        self._recorder_ready: set[str] = set()
         self.exit_code: Optional[int] = None
         self.throttled = ThrottledLog(self.get_logger())
         self.mode = str(self.get_parameter("mode").value)
@@ -101,6 +119,8 @@ class GraphNode(Node):
         if bus is None:
             def counted(msg):
                 if finite(msg):
+                    if name not in self._recorder_ready:
+                        self._await_recorder(pub, name)
                     publish(msg)
                     self.published[name] += 1
         else:                       # composed process: local subscribers by the bus, DDS for the others
@@ -109,6 +129,8 @@ class GraphNode(Node):
 
             def counted(msg):
                 if finite(msg):
+                    if name not in self._recorder_ready:
+                        self._await_recorder(pub, name)
                     bus.publish(name, msg)
                     if remote() > 0:
                         publish(msg)
@@ -116,6 +138,25 @@ class GraphNode(Node):
 
         pub.publish = counted  # type: ignore[method-assign]
         return pub
+
+    def _await_recorder(self, pub, topic: str) -> None:
+        """Before the first message on ``topic``: its writer matched with ``recorder_node``'s reader (module doc)."""
+        self._recorder_ready.add(topic)
+        if not self._recorder:
+            return
+        deadline = time.monotonic() + self._recorder_match_s
+        while True:
+            infos = self.get_subscriptions_info_by_topic(topic)
+            if any(_fqn(i.node_name, i.node_namespace) == self._recorder for i in infos):
+                break
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f"{topic}: {self._recorder} has no matched subscription after "
+                                          f"{self._recorder_match_s:g} s; publishing (these messages may not be recorded)")
+                return
+            time.sleep(0.002)
+        settle = time.monotonic() + 0.1      # the pairing follows the discovery of the reader at once
+        while pub.get_subscription_count() < len(infos) and time.monotonic() < settle:
+            time.sleep(0.002)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
         """In a composed process, deferred to ``ros.intra`` (bus or DDS, decided once all nodes exist)."""
@@ -162,6 +203,10 @@ def check_ros_names(robots) -> None:
 
 _PARAMETERS = {"mode", "case", "input_poll_s", "invalid_wait_s", "invalid_hold_s", "leader_hold_s", "leader_wait_s", "robot",
                "command_max_age_s", "command_max_future_s"}
+
+
+def _fqn(name: str, namespace: str) -> str:
+    return namespace.rstrip("/") + "/" + name
 
 
 def run(factory: Callable[[], GraphNode], argv: Optional[list[str]] = None) -> int:

@@ -14,7 +14,8 @@ Hosts (docs/multihost.md):
   message is t = 0) and ``/formation/shape``; the robots' topics are not its
   to watch (each robot host watches its own), so a robot cut off or restarted
   is no verdict here. The run summary (Table 2) is the broadcaster's, written
-  here.
+  here. No 3-D view (``formation_visualizer``, ``--viz``, ``--foxglove``) runs
+  across hosts: nothing records or waits for its topics (``viz=False``).
 * each robot ``R`` (a robot computer): ``ugv_plant`` of R alone
   (``robots:=[R]``, in R's namespace: ``/R/ugv_plant``, no ``/clock``,
   wall-clock stamps, its state in ``DIR/state.json``; ``--resume`` starts from
@@ -73,7 +74,7 @@ def ground_topics(sc: Any) -> dict[str, str]:
     """What the ground station records: every topic of the run but ``/clock``, each estop, the relays."""
     from ..ros import topics
 
-    out = {t: ty for t, ty in topics.graph_topics(list(sc.robot_names)).items() if t != topics.CLOCK}
+    out = {t: ty for t, ty in topics.graph_topics(list(sc.robot_names), viz=False).items() if t != topics.CLOCK}
     if sc.case == 1:
         out = {t: ty for t, ty in out.items() if not t.endswith("/" + topics.WHEEL_TORQUES)}
     for r in sc.robot_names:
@@ -144,7 +145,8 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
     matched = f"/{r}/recorder/matched"
     plant = ["-p", "publish_clock:=false", "-p", "stamps:=wall", "-p", f"state_file:={out / 'state.json'}",
              "-p", f"resume:={'true' if opts.resume else 'false'}", "-p", f"wait_for_graph_s:={opts.join_s!r}",
-             "-p", f"wait_for_recorder:={'true' if opts.record else 'false'}", "-p", "exit_on_phase:=true"]
+             "-p", f"wait_for_recorder:={'true' if opts.record else 'false'}", "-p", "exit_on_phase:=true",
+             "-p", "viz:=false"]     # no 3-D view across hosts: the plant waits for no view topic
     if opts.record:
         procs.append(_recorder(opts, sc, scripts, out, robot_topics(sc, r), "-r", f"__ns:=/{r}",
                                "-r", f"{topics.RECORDER_MATCHED}:={matched}"))
