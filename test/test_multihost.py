@@ -131,6 +131,71 @@ def test_plant_refuses_bad_host_parameters():
         assert proc.returncode == 2 and named in proc.stderr, (param, proc.stderr)
 
 
+# ----------------------------------------------------------------------------- a robot host's end without phase DONE
+def test_ground_gone_after_task_2_is_the_end_of_the_run():
+    """Gone at least tvf.duration_s - END_MARGIN_S after this host heard phase TVF: the end (a line, no fault)."""
+    from uav_ugv_formation.supervisor.ground import END_MARGIN_S, GroundWatch
+
+    g = GroundWatch(task2_s=14.0)
+    assert g.update(100.0, 1, False) is None            # nobody there yet: the start-up rules' business
+    assert g.update(101.0, 1, True) is None
+    assert g.update(110.0, 2, True) is None and g.tvf_unix_s == 110.0
+    assert g.update(111.0, 2, True) is None             # TVF heard again: its first arrival counts
+    end = g.update(110.0 + 14.0 - END_MARGIN_S, 2, False)
+    assert isinstance(end, str) and "12.0 s after Task 2 began" in end and "run is over" in end
+    late = GroundWatch(task2_s=14.0)                    # goodbye lost: gone only when the 4 s lease ended
+    late.update(0.0, 2, True)
+    assert "18.0 s after" in late.update(18.0, 2, False)
+    done = GroundWatch(task2_s=14.0)                    # phase DONE heard: the usual rule, not this one
+    done.update(0.0, 2, True)
+    assert done.update(30.0, 3, False) is None
+
+
+def test_ground_gone_mid_run_is_a_node_failure_after_ground_lost_s():
+    from uav_ugv_formation.core.status import ExitStatus
+    from uav_ugv_formation.supervisor.ground import GROUND_NODES, GroundWatch
+    from uav_ugv_formation.supervisor.watch import Fault
+
+    g = GroundWatch(task2_s=60.0, lost_s=10.0)
+    g.update(0.0, 2, True)
+    assert g.update(5.0, 2, False) is None              # 5 s into Task 2: gone, waited for
+    assert g.update(14.9, 2, False) is None             # 9.9 s gone: the robot holds zero, still waiting
+    assert g.update(15.0, 2, True) is None and g.gone_unix_s is None     # back (a long cut of this robot's link)
+    assert g.update(20.0, 2, False) is None
+    f = g.update(30.0, 2, False)                        # gone since 20 s for 10 s
+    assert isinstance(f, Fault) and f.status == ExitStatus.NODE_FAILURE and f.node == GROUND_NODES
+    assert "mid-run (20.0 s into Task 2 (of 60 s))" in f.why and "gone for 10.0 s" in f.why
+    t1 = GroundWatch(task2_s=14.0, lost_s=10.0)
+    t1.update(0.0, 1, True)                             # Task 1: phase DEPLOYMENT only
+    assert t1.update(3.0, 1, False) is None
+    f1 = t1.update(13.0, 1, False)
+    assert isinstance(f1, Fault) and "during Task 1" in f1.why and "--ground-lost-s 10 s" in f1.why
+    mid = GroundWatch(task2_s=14.0, lost_s=10.0)        # the boundary: 14 - END_MARGIN_S = 12 s
+    mid.update(0.0, 2, True)
+    assert mid.update(11.9, 2, False) is None
+    fm = mid.update(22.0, 2, False)
+    assert isinstance(fm, Fault) and "11.9 s into Task 2 (of 14 s)" in fm.why
+
+
+def test_a_restarted_host_counts_task_2_from_the_switch_its_dead_run_heard(tmp_path):
+    from uav_ugv_formation.supervisor import ground
+    from uav_ugv_formation.supervisor.hosts import make_host_plan
+
+    first = ground.GroundWatch(task2_s=14.0)
+    first.update(1000.0, 2, True)
+    ground.save(tmp_path / "ground.json", first)
+    assert ground.load(tmp_path / "ground.json") == 1000.0
+    assert ground.load(tmp_path / "none.json") is None
+    again = ground.GroundWatch(task2_s=14.0, tvf_unix_s=ground.load(tmp_path / "ground.json"))
+    again.update(1008.0, 2, True)                       # restarted 8 s into Task 2, hears the latched TVF
+    assert again.tvf_unix_s == 1000.0
+    assert isinstance(again.update(1014.0, 2, False), str)     # 14 s after the real switch: the end
+    plan = make_host_plan(_opts("ugv2", argv=["--ground-lost-s", "7"]), load_scenario(CASE2), tmp_path)
+    assert plan.ground.lost_s == 7.0 and plan.ground.task2_s == load_scenario(CASE2).tvf_duration_s
+    assert plan.ground_file == tmp_path / "ground.json" and make_host_plan(
+        _opts("ground"), load_scenario(CASE2), tmp_path).ground is None
+
+
 # ----------------------------------------------------------------------------- partial access (core)
 def _with_network(network) -> dict:
     raw = yaml.safe_load(CASE2.read_text())

@@ -2,7 +2,7 @@
 
     scripts/run_host.sh ground|ROBOT CONFIG [--case 1|2] [--out DIR] [--compose auto|none] [--no-record] [--quiet]
                         [--discovery multicast|HOST:PORT] [--serve-discovery IP:PORT] [--domain-id N]
-                        [--fastdds-profile FILE] [--resume STATE_JSON] [--join-s S]
+                        [--fastdds-profile FILE] [--resume STATE_JSON] [--join-s S] [--ground-lost-s S]
                         [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
                         [--allow-publisher NODE ...]
 
@@ -43,15 +43,28 @@ every robot host's topics in its recorder before the mission starts without the
 missing ones (and a robot's plant for the ground station). Files in DIR
 (default ``bags/<scenario>_<host>_<time>/``): as ``run_scenario.sh`` (``bag/``,
 ``logs/``, ``stats/``, ``counts.json``, ``run.json`` with ``host``), plus
-``summary.json`` on the ground station, ``state.json`` on a robot host.
+``summary.json`` on the ground station, ``state.json`` and ``ground.json`` (when it heard
+phase TVF, for a restart) on a robot host; ``run.json``'s ``ended_by``: ``phase`` (the
+supervisor heard DONE), ``nodes`` (the nodes exited on it first), ``ground_left`` (above),
+null (a fault or a signal stopped the run).
 
 ``--silence-s`` is 12 s here (6 s in ``run_scenario.sh``): a robot computer's
 process that saw the end leaves in up to 6 s over a starved link.
 ``--allow-publisher NODE`` (repeatable): as ``run_scenario.sh``'s, the
 publishers of that fully qualified node (a fault injector) are no duplicate.
 
+The end of a robot host's run: phase DONE (its nodes exit 0 on it), or, when that
+never reaches it (a starved or cut link at the end: nobody resends it once the ground
+station's processes are gone), the ground station leaving after Task 2 (its writers of
+``/formation/phase`` and ``/leader/state`` gone from the graph ``tvf.duration_s`` − 2 s
+or more after this host heard phase TVF): exit 0, one line saying so. Gone mid-run and
+still gone after ``--ground-lost-s`` (10 s; the robot holds zero meanwhile): exit 4
+naming the ground station's nodes, when they left and for how long
+(:mod:`supervisor.ground`).
+
 Exit status: the table of :mod:`core.status` (``run_scenario.sh --help``);
-2 for a bad HOST, option or scenario, one line naming it.
+2 for a bad HOST, option or scenario, one line naming it; on a robot host, 4 also
+for the ground station gone mid-run (above).
 """
 from __future__ import annotations
 
@@ -64,6 +77,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ..core.errors import ScenarioError
+from ..supervisor.ground import LOST_S
 from ..supervisor.hosts import GROUND, hosts_of, make_host_plan
 from ..supervisor.plan import scripts_dir
 from .run_scenario import Options, UsageError, _node_name, _Parser, _positive, prepare_out, run_plan
@@ -84,6 +98,7 @@ class HostOptions(Options):
     fastdds_profile: str = ""
     resume: Optional[Path] = None
     join_s: float = 60.0
+    ground_lost_s: float = LOST_S
 
 
 def _endpoint(opt: str):
@@ -119,7 +134,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     ap.add_argument("--resume", default="")
     ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", SILENCE_S), ("--startup-s", 120.0), ("--exit-s", 30.0),
-                         ("--kill-after-s", 5.0), ("--join-s", 60.0)):
+                         ("--kill-after-s", 5.0), ("--join-s", 60.0), ("--ground-lost-s", LOST_S)):
         ap.add_argument(opt, type=_positive(opt), default=default)
     a = ap.parse_args(list(argv))
     config = Path(a.config)
@@ -146,6 +161,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
                        discovery=a.discovery, serve_discovery=a.serve_discovery or "", domain_id=a.domain_id,
                        fastdds_profile=str(Path(a.fastdds_profile).resolve()) if a.fastdds_profile else "",
                        resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s,
+                       ground_lost_s=a.ground_lost_s,
                        allow_publishers=tuple(a.allow_publisher), viz="none")     # no 3-D view across hosts
 
 

@@ -143,6 +143,7 @@ ESTOP_ACK_S = 1.0            # wait for the estop acknowledgements at most this 
 ZERO_WAIT_S = 2.0            # ... and for zero-velocity odometry of every robot at most this long
 ZERO_WAIT_ROBOTS_S = 5.0     # ... on Robotinos (from 0.68 m/s: the robot's 500 ms motor timeout, or its 1.7 s ramp)
 DUPES_EVERY_S = 0.5
+GROUND_EVERY_S = 0.2      # a robot host looks for the ground station's writers (supervisor/ground.py)
 
 
 class UsageError(Exception):
@@ -294,6 +295,7 @@ class Outcome:
     estop: Optional[dict] = None
     interrupted: bool = False
     done: bool = False
+    ended_by: Optional[str] = None    # across hosts: phase (DONE heard), nodes (they exited on it), ground_left
 
     def stopping_faults(self) -> list[dict]:
         """The faults that stopped the run (not the live view's exit)."""
@@ -385,6 +387,7 @@ class Supervisor:
             # a robot host (run_host.sh): its nodes exit 0 only on phase DONE, which reached them; the
             # supervisor's own copy of the phase may still be on its way over a starved link
             self.watch.done, self.done_wall = True, now
+            self.outcome.ended_by = "nodes"
             self.say("[run] the host's nodes saw the end of the run (phase DONE) and exited")
         for p in self.plan.procs:
             rc = p.poll()
@@ -431,6 +434,23 @@ class Supervisor:
             return None
         return Fault(found[0][0], "duplicate in the graph: " + "; ".join(line for _, line in found))
 
+    def _check_ground(self, now: float) -> Optional[Fault]:
+        """A robot host: the ground station gone after Task 2 ends the run (0), gone mid-run a fault (supervisor/ground.py)."""
+        from ..supervisor import ground
+
+        g = self.plan.ground
+        had = g.tvf_unix_s
+        v = g.update(time.time(), self.ros.phase, self.ros.any_writer(ground.ground_topics()))
+        if had is None and g.tvf_unix_s is not None and self.plan.ground_file is not None:
+            ground.save(self.plan.ground_file, g)
+        if isinstance(v, Fault):
+            return v
+        if v is not None:
+            self.watch.done, self.done_wall = True, now
+            self.outcome.ended_by = "ground_left"
+            self.say(f"[run] {v}")
+        return None
+
     def _pids(self, name: str) -> str:
         ours = [p for p in self.plan.procs if name in p.nodes]
         own_pids = [m for p in self.plan.procs for m in p.members()] + [p.pid for p in self.plan.procs]
@@ -440,7 +460,7 @@ class Supervisor:
         return "; ".join(parts)
 
     def loop(self) -> None:
-        next_watch = next_dupes = 0.0
+        next_watch = next_dupes = next_ground = 0.0
         while True:
             self.ros.spin_once(0.05)
             now = time.monotonic()
@@ -450,6 +470,7 @@ class Supervisor:
                 return
             if self.ros.phase == PHASE_DONE and not self.watch.done:
                 self.watch.done, self.done_wall = True, now
+                self.outcome.ended_by = "phase"
                 if not self.opts.quiet:
                     self.say(f"[run] end of the run at t = {run_time(self.watch):.2f} s: waiting for the nodes to exit")
             f = self._check_procs(now)
@@ -461,6 +482,12 @@ class Supervisor:
             if f is None and now >= next_dupes:
                 next_dupes = now + DUPES_EVERY_S
                 f = self._check_dupes()
+            if f is None and self.plan.ground is not None and not self.watch.done and now >= next_ground:
+                next_ground = now + GROUND_EVERY_S
+                f = self._check_ground(now)
+                if f is None and self.watch.done:       # the ground station left after Task 2: the end
+                    self.outcome.done = True
+                    return
             if f is not None:
                 self.fault(f)
                 return
@@ -650,6 +677,7 @@ def finish(sup: Supervisor) -> int:
                "processes": _processes(plan)}
     if plan.host is not None:
         verdict["host"] = plan.host
+        verdict["ended_by"] = o.ended_by       # phase | nodes | ground_left | null (a fault, a signal)
     if plan.bridges:
         verdict["endpoints"] = {r: list(e) for r, e in zip(sup.sc.robot_names, sup.opts.endpoints)}
     (out / "run.json").write_text(json.dumps(verdict, indent=2) + "\n")

@@ -28,6 +28,10 @@ Hosts (docs/multihost.md):
   was down. Watched: ``/R/cmd_vel`` (the host's clock), ``/R/odom``,
   ``/R/wheel_torques``.
 
+A robot host whose phase DONE never came ends when the ground station has left
+after Task 2 (exit 0), or stops with 4 when it left mid-run and stayed away for
+``--ground-lost-s`` (:mod:`supervisor.ground`).
+
 A robot host's run ends when its nodes have all exited 0 (they exit only on
 ``/formation/phase`` DONE, latched, so it reached them) even if the
 supervisor's own copy of the phase has not arrived yet: at 256 kbit/s on the
@@ -46,6 +50,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import ground
 from .plan import Plan, _run_exe, _str_list, scripts_dir
 from .procs import Proc
 from .watch import Watched
@@ -175,8 +180,13 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
         writers[topics.robot_topic(r, topics.WHEEL_TORQUES)] = f"/{r}/torque_controller"
     if _relays(sc):
         writers[topics.robot_topic(r, LEADER_RELAY)] = f"/{r}/formation_controller"
+    # the end of the run when phase DONE never comes (supervisor/ground.py); a resumed host's Task 2 counts
+    # from the switch its dead run heard (its DIR/ground.json, beside the state it resumes from)
+    tvf = ground.load(opts.resume.parent / "ground.json") if opts.resume is not None else None
+    watch = ground.GroundWatch(task2_s=float(sc.tvf_duration_s), lost_s=opts.ground_lost_s, tvf_unix_s=tvf)
     return Plan(procs, watched, writers, None, out / "bag" if opts.record else None, host=r, estop_robots=(r,),
-                own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S, end_on_clean_exit=True)
+                own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S, end_on_clean_exit=True,
+                ground=watch, ground_file=out / "ground.json")
 
 
 def _discovery_server(scripts: Path, host: str, port: str) -> list[str]:

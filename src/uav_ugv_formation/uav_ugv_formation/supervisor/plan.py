@@ -46,6 +46,7 @@ from .watch import Watched
 
 if TYPE_CHECKING:
     from ..cli.run_scenario import Options
+    from .ground import GroundWatch
 
 
 @dataclass
@@ -70,6 +71,10 @@ class Plan:
     end_on_clean_exit: bool = False   # a robot host: every graph process exited 0 (they saw phase DONE) ends the run
     env: dict[str, Optional[str]] = field(default_factory=dict)    # changes to the processes' environment (None: unset)
     view: Optional[str] = None     # the live view's address (ws://H:P) with --foxglove
+    # a robot host: whether the ground station left, and was that the run's end (supervisor/ground.py);
+    # ground_file keeps its Task-2 start for a restart of the host
+    ground: Optional["GroundWatch"] = None
+    ground_file: Optional[Path] = None
 
     @property
     def bridges(self) -> bool:

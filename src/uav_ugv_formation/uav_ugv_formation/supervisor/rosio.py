@@ -104,6 +104,10 @@ class SupervisorNode:
                 for t in single_writer}
         return nodes, pubs
 
+    def any_writer(self, topic_names: tuple[str, ...]) -> bool:
+        """Whether any of ``topic_names`` has a publisher in the graph (a robot host: the ground station's)."""
+        return any(self.node.count_publishers(t) > 0 for t in topic_names)
+
     # ------------------------------------------------------------------ estop
     def estop(self, ack_timeout_s: float) -> int:
         """Publish true on every robot's estop; wait for the acknowledgements. Returns the subscribers reached."""
