@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Faults across 1 + 3 hosts on Sec. 7.1 Case 2 (issue #12): run them on the namespace test bed and print the table.
 
-    sudo-less root: python bench/net_faults.py [--kinds robot_links,ground,restart,partial_cut] [--out DIR]
+    sudo-less root: python bench/net_faults.py [--kinds links,restart,partial_cut] [--out DIR]
                     [--tvf-s S] [--from DIR]   # --from: print the table of runs made before (DIR/<kind>/figures.json)
     python bench/net_faults.py --table2 [--out DIR]     # Table 2, every robot hears the leader vs only ugv1
 
@@ -88,7 +88,7 @@ def hosts_line(figures: dict) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--kinds", default="robot_links,ground,restart,partial_cut")
+    ap.add_argument("--kinds", default="links,restart,partial_cut")
     ap.add_argument("--out", default="/tmp/uav_net_faults")
     ap.add_argument("--tvf-s", type=float, default=None)
     ap.add_argument("--from", dest="previous", default="")

@@ -2,9 +2,9 @@
 test bed of network namespaces (one per host, veth pairs on a bridge, DDS over UDP only).
 
 The bed tests need root and network namespaces; where they cannot run they skip with the one-line
-reason of ``testbed.netns.can_run``. Each is one combined realtime run of Sec. 7.1 Case 2 across
-1 + 3 hosts (``testbed.campaign``, Task 2 trimmed to 10-26 s; four runs, about 5 min in all), run one
-at a time: they assert what
+reason of ``testbed.netns.can_run``. They share three combined realtime runs of Sec. 7.1 Case 2 across
+1 + 3 hosts (``testbed.campaign``: ``links``, every link fault, Task 2 32 s; ``restart``, 30 s;
+``partial_cut``, 16 s), run one at a time (figures and costs in docs/multihost.md): they assert what
 the robots did (commands zero once the leader sample is older than leader_hold_s, errors back under
 a bound, what each recorder holds, exit statuses), never how long anything took.
 """
@@ -133,19 +133,21 @@ def test_plant_refuses_bad_host_parameters():
 
 # ----------------------------------------------------------------------------- a robot host's end without phase DONE
 def test_ground_gone_after_task_2_is_the_end_of_the_run():
-    """Gone at least tvf.duration_s - END_MARGIN_S after this host heard phase TVF: the end (a line, no fault)."""
-    from uav_ugv_formation.supervisor.ground import END_MARGIN_S, GroundWatch
+    """Still gone once tvf.duration_s has passed since this host heard phase TVF: the end (a line, no fault)."""
+    from uav_ugv_formation.supervisor.ground import GroundWatch
 
-    g = GroundWatch(task2_s=14.0)
+    g = GroundWatch(task2_s=14.0, lost_s=10.0)
     assert g.update(100.0, 1, False) is None            # nobody there yet: the start-up rules' business
     assert g.update(101.0, 1, True) is None
     assert g.update(110.0, 2, True) is None and g.tvf_unix_s == 110.0
     assert g.update(111.0, 2, True) is None             # TVF heard again: its first arrival counts
-    end = g.update(110.0 + 14.0 - END_MARGIN_S, 2, False)
-    assert isinstance(end, str) and "12.0 s after Task 2 began" in end and "run is over" in end
+    assert g.update(121.0, 2, False) is None            # gone 11 s into Task 2: waited for
+    assert g.update(123.9, 2, False) is None
+    end = g.update(124.0, 2, False)                     # 14 s: Task 2 is over here, 3 s gone (< lost_s)
+    assert isinstance(end, str) and "gone since 11.0 s into Task 2" in end and "run is over" in end
     late = GroundWatch(task2_s=14.0)                    # goodbye lost: gone only when the 4 s lease ended
     late.update(0.0, 2, True)
-    assert "18.0 s after" in late.update(18.0, 2, False)
+    assert "gone since 18.0 s" in late.update(18.0, 2, False)
     done = GroundWatch(task2_s=14.0)                    # phase DONE heard: the usual rule, not this one
     done.update(0.0, 2, True)
     assert done.update(30.0, 3, False) is None
@@ -170,11 +172,14 @@ def test_ground_gone_mid_run_is_a_node_failure_after_ground_lost_s():
     assert t1.update(3.0, 1, False) is None
     f1 = t1.update(13.0, 1, False)
     assert isinstance(f1, Fault) and "during Task 1" in f1.why and "--ground-lost-s 10 s" in f1.why
-    mid = GroundWatch(task2_s=14.0, lost_s=10.0)        # the boundary: 14 - END_MARGIN_S = 12 s
+    mid = GroundWatch(task2_s=14.0, lost_s=10.0)        # the boundary: gone lost_s before the end of Task 2
     mid.update(0.0, 2, True)
-    assert mid.update(11.9, 2, False) is None
-    fm = mid.update(22.0, 2, False)
-    assert isinstance(fm, Fault) and "11.9 s into Task 2 (of 14 s)" in fm.why
+    assert mid.update(3.9, 2, False) is None
+    fm = mid.update(13.9, 2, False)
+    assert isinstance(fm, Fault) and "3.9 s into Task 2 (of 14 s)" in fm.why
+    end = GroundWatch(task2_s=14.0, lost_s=10.0)
+    end.update(0.0, 2, True)
+    assert end.update(4.1, 2, False) is None and isinstance(end.update(14.0, 2, False), str)
 
 
 def test_a_restarted_host_counts_task_2_from_the_switch_its_dead_run_heard(tmp_path):
@@ -374,7 +379,8 @@ REALTIME_MIN = 0.8     # below it the host could not tick its plant every dt: th
 
 
 def _recovered(f: dict, bound_m: float = 1.0) -> None:
-    """Every robot's formation error back under ``bound_m`` over the last 2 s of Task 2. Judged only when every
+    """Every robot's formation error back under ``bound_m`` over 2 s (``settled_2s_max_m``: the last of Task 2, or
+    the 2 s before the 256 kbit/s limit of ``links``) after the faults. Judged only when every
     plant ran in real time: on a host too loaded to tick every dt the simulated robot runs slower than the leader
     flies (measured: 0.6-0.7 of real time at load 17-20 on 2 cores, metres of error without any fault), and the
     error then measures the CPU, not the network."""
@@ -382,7 +388,7 @@ def _recovered(f: dict, bound_m: float = 1.0) -> None:
     if slow:
         pytest.skip(f"plants below {REALTIME_MIN} of real time ({slow}; load {f.get('load')}): recovery not judged")
     for r in NAMES:
-        assert f["errors"][r]["final_2s_max_m"] < bound_m, (r, f["errors"][r])
+        assert f["errors"][r]["settled_2s_max_m"] < bound_m, (r, f["errors"][r])
 
 
 def _ground_diverged_by(f: dict, robots: tuple[str, ...], must: tuple[str, ...] = ()) -> None:
@@ -396,13 +402,23 @@ def _ground_diverged_by(f: dict, robots: tuple[str, ...], must: tuple[str, ...] 
     assert named <= set(robots) and set(must) <= named, g["reasons"]
 
 
-def test_robot_links_down_for_half_two_and_five_seconds(campaign):
-    f = campaign("robot_links")
+LINK_FAULTS = ["ground link down 2 s", "ugv1 link down 0.5 s", "ugv2 link down 2 s", "ugv3 link down 5 s",
+               "ground link 256 kbit/s", "ground link down at the end (phase DONE lost)"]
+
+
+def test_links_down_robots_predict_then_hold_zero_then_take_the_leader_up_again(campaign):
+    """The ground station's link down 2 s, then each robot's for 0.5, 2 and 5 s, one after the other."""
+    f = campaign("links")
     _hosts_ok(f, allow=("ground",))
-    # ugv3 stood 4.5 s (5 s cut less leader_hold_s): ~20 m behind, beyond tvf.max_error_m (6.86 m); ugv1 never held
-    _ground_diverged_by(f, ("ugv2", "ugv3"), must=("ugv3",))
-    assert [x["name"] for x in f["faults"]] == ["ugv1 link down 0.5 s", "ugv2 link down 2 s", "ugv3 link down 5 s"]
-    for fault in f["faults"]:
+    # ugv3 stood 4.5 s (5 s cut less leader_hold_s): ~20 m behind, beyond tvf.max_error_m (6.86 m)
+    _ground_diverged_by(f, tuple(NAMES), must=("ugv3",))
+    assert [x["name"] for x in f["faults"]] == LINK_FAULTS
+    down, *robot_cuts = f["faults"][:4]
+    _no_stale_command(down)
+    for r, x in down["robots"].items():  # every robot lost the leader: held zero, then took it up again
+        assert x["commands"]["held"] > 0 and x["recovery"]["leader_back_s"] is not None, (r, x)
+        assert x["commands"]["age_at_zero_s"] >= HOLD_S - MARGIN_S, (r, x["commands"])
+    for fault in robot_cuts:
         _no_stale_command(fault)
         cut = fault["robots"][fault["host"]]
         if fault["host"] != "ugv1":      # 2 s and 5 s: beyond leader_hold_s, the robot held zero
@@ -418,21 +434,28 @@ def test_robot_links_down_for_half_two_and_five_seconds(campaign):
     assert all(c["recorded_ground"] > 0 for c in f["counts"].values() if c["published"] > 0)   # estop: none sent
 
 
-def test_robot_links_formation_recovers(campaign):
-    _recovered(campaign("robot_links"))
+def test_links_formation_recovers(campaign):
+    _recovered(campaign("links"))       # over the 2 s before the 256 kbit/s limit, 12.5 s after the last cut
 
 
-def test_ground_station_link_down_then_limited_to_256_kbit(campaign):
-    f = campaign("ground")
-    _hosts_ok(f, allow=("ground",))
-    _ground_diverged_by(f, tuple(NAMES))    # every robot stood ~1.5 s while the leader flew on
-    down, limited = f["faults"]
-    _no_stale_command(down)
-    _no_stale_command(limited, observer=False)
-    for r, x in down["robots"].items():  # every robot lost the leader: held zero, then took it up again
-        assert x["commands"]["held"] > 0 and x["recovery"]["leader_back_s"] is not None, (r, x)
+def test_ground_limited_to_256_kbit_no_stale_command(campaign):
+    limited = campaign("links")["faults"][4]
+    assert limited["name"] == "ground link 256 kbit/s"
+    _no_stale_command(limited, observer=False)      # moved only on samples under leader_hold_s old
+
+
+def test_robot_hosts_end_on_their_own_when_phase_done_is_lost(campaign):
+    """The ground station's link down from 2 s before the end: its phase DONE reaches no robot host, which
+    ends (exit 0) on the ground station leaving after Task 2, holding zero until then."""
+    f = campaign("links")
+    final = f["faults"][5]
+    for r in NAMES:
+        h = f["hosts"][r]
+        assert h["status"] == 0 and h["exit"] == 0 and h["ended_by"] == "ground_left", (r, h)
+    _no_stale_command(final)
+    for r, x in final["robots"].items():
+        assert x["commands"]["held"] > 0, (r, x["commands"])
         assert x["commands"]["age_at_zero_s"] >= HOLD_S - MARGIN_S, (r, x["commands"])
-    _own_record_complete(f)
 
 
 def test_robot_host_killed_and_restarted_rejoins(campaign):

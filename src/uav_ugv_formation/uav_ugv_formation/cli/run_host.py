@@ -55,12 +55,11 @@ publishers of that fully qualified node (a fault injector) are no duplicate.
 
 The end of a robot host's run: phase DONE (its nodes exit 0 on it), or, when that
 never reaches it (a starved or cut link at the end: nobody resends it once the ground
-station's processes are gone), the ground station leaving after Task 2 (its writers of
-``/formation/phase`` and ``/leader/state`` gone from the graph ``tvf.duration_s`` − 2 s
-or more after this host heard phase TVF): exit 0, one line saying so. Gone mid-run and
-still gone after ``--ground-lost-s`` (10 s; the robot holds zero meanwhile): exit 4
-naming the ground station's nodes, when they left and for how long
-(:mod:`supervisor.ground`).
+station's processes are gone), the ground station gone (its writers of
+``/formation/phase`` and ``/leader/state`` no longer in the graph) once ``tvf.duration_s``
+has passed since this host heard phase TVF: exit 0, one line saying so. Gone for
+``--ground-lost-s`` (10 s; the robot holds zero meanwhile) before that: exit 4 naming the
+ground station's nodes, when they left and for how long (:mod:`supervisor.ground`).
 
 Exit status: the table of :mod:`core.status` (``run_scenario.sh --help``);
 2 for a bad HOST, option or scenario, one line naming it; on a robot host, 4 also

@@ -9,21 +9,23 @@ whether the ground station is still there: the writers of ``/formation/phase`` a
 They leave it when the ground's participants say goodbye or, if that was lost too, when
 their discovery lease ends (4 s, ``config/fastdds_net.xml``).
 
-When the ground station has gone (it was seen before, and now none of its writers is):
+When the ground station has gone (it was seen before, and now none of its writers is),
+the robot holds zero (its controller's leader input is stale) and this host waits:
 
-* **after Task 2** (the run's end): the ground left at least ``tvf.duration_s`` −
-  :data:`END_MARGIN_S` after this host first heard phase TVF (``tvf_unix_s``). The
-  broadcaster's Task-2 clock never runs faster than the wall clock (it holds while the
-  leader is lost), so a ground station that ended its run left no earlier than
-  ``tvf.duration_s`` after its switch; the margin covers the phase's own latency to this
-  host. This host's run then ends as if phase DONE had come: exit 0, one line saying so.
-  A ground station that died in the last :data:`END_MARGIN_S` of Task 2 is taken for the
-  end (the robot holds zero either way).
-* **mid-run** (during Task 1, or earlier in Task 2): the robot holds zero (its controller's
-  leader input is stale) for ``lost_s`` (``run_host.sh --ground-lost-s``, 10 s: a robot's
-  own link down for longer than the lease makes the ground vanish and come back); if the
-  ground station is still gone then, the run stops with 4 (NODE_FAILURE), one line naming
-  the ground station's nodes, when they left and for how long.
+* **the end**: still gone once ``tvf.duration_s`` has passed since this host first heard
+  phase TVF (``tvf_unix_s``). The broadcaster's Task-2 clock never runs faster than the
+  wall clock (it holds while the leader is lost), so Task 2 is over on the ground by then
+  (this host heard TVF no earlier than the switch). The run ends as if phase DONE had come:
+  exit 0, one line saying so. The ground may vanish before that: over a 256 kbit/s link its
+  participant announcements were dropped for longer than the lease ~4 s before the end
+  (measured on the bed), so the test is when the run ends, not when it vanished.
+* **mid-run**: gone for ``lost_s`` (``run_host.sh --ground-lost-s``, 10 s) before that (during
+  Task 1, or earlier in Task 2; a robot's own link down for longer than the lease makes the
+  ground vanish and come back): the run stops with 4 (NODE_FAILURE), one line naming the
+  ground station's nodes, when they left and for how long.
+
+So a ground station that died in the last ``lost_s`` of Task 2 is taken for the end (the
+robot holds zero either way; the ground's own verdict says it failed).
 
 A host restarted mid-run (``--resume DIR/state.json``) takes ``tvf_unix_s`` from the run
 that died (``DIR/ground.json``, :func:`save`, :func:`load`), so its Task 2 counts from the
@@ -44,7 +46,6 @@ from ..core.status import ExitStatus
 from .watch import Fault
 
 GROUND_NODES = "/efd_shape_broadcaster, /quadrotor_leader (the ground station)"
-END_MARGIN_S = 2.0     # the phase TVF's latency to this host that a run's end may still have
 LOST_S = 10.0          # default --ground-lost-s
 
 
@@ -66,7 +67,6 @@ class GroundWatch:
 
     task2_s: float
     lost_s: float = LOST_S
-    end_margin_s: float = END_MARGIN_S
     tvf_unix_s: Optional[float] = None
     seen: bool = False                  # the ground station's writers were in the graph once
     gone_unix_s: Optional[float] = None  # since when they are not
@@ -89,10 +89,10 @@ class GroundWatch:
         if self.gone_unix_s is None:
             self.gone_unix_s = now
         into = None if self.tvf_unix_s is None else self.gone_unix_s - self.tvf_unix_s
-        if into is not None and into >= self.task2_s - self.end_margin_s:
-            return (f"the ground station left {into:.1f} s after Task 2 began here (tvf.duration_s "
-                    f"{self.task2_s:g} s): the run is over (its phase DONE never reached this host)")
         gone = now - self.gone_unix_s
+        if self.tvf_unix_s is not None and now - self.tvf_unix_s >= self.task2_s:
+            return (f"the ground station has been gone since {into:.1f} s into Task 2 and its {self.task2_s:g} s "
+                    f"are over here: the run is over (its phase DONE never reached this host)")
         if gone < self.lost_s:
             return None
         when = "during Task 1" if into is None else f"{into:.1f} s into Task 2 (of {self.task2_s:g} s)"
@@ -118,4 +118,4 @@ def load(path: Path) -> Optional[float]:
         return None
 
 
-__all__ = ["END_MARGIN_S", "GROUND_NODES", "GroundWatch", "LOST_S", "ground_topics", "load", "save"]
+__all__ = ["GROUND_NODES", "GroundWatch", "LOST_S", "ground_topics", "load", "save"]

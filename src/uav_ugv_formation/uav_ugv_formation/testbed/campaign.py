@@ -10,9 +10,13 @@ takes the bed down and returns the figures (:mod:`testbed.analysis`):
 kind                faults (offsets from the task switch, s)
 ==================  =================================================================
 ``clean``           none (the reference run)
-``robot_links``     ugv1's link down 0.5 s at 1.5; ugv2's 2 s at 3.5; ugv3's 5 s at 7
-``ground``          the ground station's link down 2 s at 2; then from 8 to the end
-                    limited to 256 kbit/s (tbf, both ways)
+``links``           every link fault in one run (Task 2 32 s): the ground station's
+                    link down 2 s at 1; ugv1's 0.5 s at 4; ugv2's 2 s at 5.5; ugv3's
+                    5 s at 8.5; the formation's recovery judged over the 2 s before 26
+                    (12.5 s after the last cut); the ground station limited to
+                    256 kbit/s (tbf, both ways) from 26; its link down for good from
+                    30, 2 s before the end, so that phase DONE reaches no robot host
+                    (each ends on the ground station leaving: ``supervisor.ground``)
 ``restart``         every process of ugv2's host SIGKILLed at 3, the host restarted at
                     once with ``--resume`` (its plant from its last saved state);
                     Task 2 30 s: the restart took 17 s at load 13
@@ -20,9 +24,15 @@ kind                faults (offsets from the task switch, s)
 ``partial_cut``     the same, ugv1's link down 2 s at 3
 ==================  =================================================================
 
+One run per kind: a run's start-up, Task 1 and end cost ~30-40 s of the machine at
+low load (twice that at load 15), so ``links`` shares them between the six link faults
+(they were two runs); each fault's window ends before the next begins, so its figures
+are its own.
+
 Each fault's figures, per robot: :func:`testbed.analysis.outage_figures` over the
-fault window (recovery looked for in the ``AFTER_S`` = 10 s after it; Task 2 of
-``robot_links`` is 26 s so that the 5 s cut has them); per host: exit status, reasons, the processes (pids unchanged: nobody
+fault window (recovery looked for in the ``AFTER_S`` = 10 s after it); the formation
+error's maximum over the 2 s before ``SETTLED_AT`` (``settled_2s_max_m``: the end of
+Task 2, or for ``links`` the start of the 256 kbit/s limit); per host: exit status, reasons, the processes (pids unchanged: nobody
 restarted but the killed host); the message counts (published per host, recorded on
 the ground, recorded on the robot's own computer); the ground's summary (Table 2).
 """
@@ -41,10 +51,13 @@ from .multihost import MultiHostRun
 from .netns import NetBed
 
 HOSTS = ("ground", "ugv1", "ugv2", "ugv3")
-KINDS = ("clean", "robot_links", "ground", "restart", "partial", "partial_cut")
+KINDS = ("clean", "links", "restart", "partial", "partial_cut")
 HOLD_S = 0.5          # the controllers' leader_hold_s (default)
 AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
-TVF_S = {"clean": 8.0, "robot_links": 26.0, "ground": 14.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0}
+TVF_S = {"clean": 8.0, "links": 32.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0}
+# links: (host, offset into Task 2 [s], length [s]) of each cut, in order; then the limit and the final cut
+LINK_CUTS = (("ground", 1.0, 2.0), ("ugv1", 4.0, 0.5), ("ugv2", 5.5, 2.0), ("ugv3", 8.5, 5.0))
+LIMIT_AT_S, FINAL_CUT_BEFORE_END_S = 26.0, 2.0    # 2 s: the switch line reaches us late on a loaded host
 
 
 def make_config(src: Path, dst: Path, tvf_s: float, partial: bool) -> Path:
@@ -105,15 +118,22 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
             faults.append({"name": f"{host} link down {length:g} s", "host": host, "t_down": down,
                            "t_up": run.mark(f"{host} up")})
 
-        if kind == "robot_links":
-            for host, at, length in (("ugv1", 1.5, 0.5), ("ugv2", 3.5, 2.0), ("ugv3", 7.0, 5.0)):
+        settled_at = None
+        if kind == "links":
+            for host, at, length in LINK_CUTS:
                 outage(host, at, length)
-        elif kind == "ground":
-            outage("ground", 2.0, 2.0)
-            _at(t0 + 8.0)
+            _at(t0 + LIMIT_AT_S)
             bed.limit("ground", 256)
-            faults.append({"name": "ground link 256 kbit/s", "host": "ground", "t_down": run.mark("ground limited"),
-                           "t_up": None})
+            limited = run.mark("ground limited")
+            settled_at = limited
+            _at(t0 + sc.tvf_duration_s - FINAL_CUT_BEFORE_END_S)
+            tc = bed.tc_stats("ground")
+            bed.link("ground", False)
+            cut = run.mark("ground down for good")
+            faults.append({"name": "ground link 256 kbit/s", "host": "ground", "t_down": limited, "t_up": cut,
+                           "tc": tc})
+            faults.append({"name": "ground link down at the end (phase DONE lost)", "host": "ground",
+                           "t_down": cut, "t_up": None})
         elif kind == "restart":
             _at(t0 + 3.0)
             down = run.mark("ugv2 killed")
@@ -126,26 +146,27 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
         elif kind == "partial_cut":
             outage("ugv1", 3.0, 2.0)
         statuses = run.wait(timeout_s)
-        if kind == "ground":
+        if kind == "links":
             faults[-1]["t_up"] = time.time()
-            faults[-1]["tc"] = bed.tc_stats("ground")
     finally:
         run.stop()
         bed.down()
-    figures = _figures(kind, root, sc, run, faults, statuses)
+    figures = _figures(kind, root, sc, run, faults, statuses, settled_at)
     figures["load_before"] = load_before
     (root / "figures.json").write_text(json.dumps(figures, indent=2, default=str))
     return figures
 
 
-def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dict], statuses: dict) -> dict:
+def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dict], statuses: dict,
+             settled_at: Optional[float] = None) -> dict:
     ground = run.procs["ground"].out
     hosts = {}
     for p in [*run.finished, *run.procs.values()]:
         f = p.out / "run.json"
         j = json.loads(f.read_text()) if f.is_file() else {}
         hosts[p.out.name] = {"status": j.get("status"), "reasons": j.get("reasons", []),
-                             "exit": p.popen.returncode, "processes": j.get("processes", {})}
+                             "exit": p.popen.returncode, "processes": j.get("processes", {}),
+                             "ended_by": j.get("ended_by")}
     out: dict[str, Any] = {"kind": kind, "statuses": statuses, "hosts": hosts, "marks": run.marks, "faults": []}
     mission = analysis.Mission.load(sc, ground) if (ground / "summary.json").is_file() else None
     partial = sc.network is not None and sc.network.partial
@@ -165,9 +186,12 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
         out["errors"] = {}
         for r in sc.robot_names:
             t, e = analysis.formation_error(mission, robot_dirs[r][-1] / "bag", r)
+            end = t[-1] if settled_at is None or not e.size else int(settled_at * analysis.NS)
+            settled = e[(t > end - 2 * analysis.NS) & (t <= end)] if e.size else e
             out["errors"][r] = {"max_m": float(e.max()) if e.size else None,
                                 "mean_m": float(e.mean()) if e.size else None,
-                                "final_2s_max_m": float(e[t > t[-1] - 2 * analysis.NS].max()) if e.size else None}
+                                "final_2s_max_m": float(e[t > t[-1] - 2 * analysis.NS].max()) if e.size else None,
+                                "settled_2s_max_m": float(settled.max()) if settled.size else None}
     out["realtime_factor"] = {r: analysis.realtime_factor(d / "bag", r, sc.dt) for r in sc.robot_names
                               for d in robot_dirs[r][-1:]}
     out["load"] = _load()
