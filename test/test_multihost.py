@@ -487,3 +487,20 @@ def test_partial_access_ugv1_cut_others_predict_then_hold(campaign):
 
 def test_partial_access_formation_recovers(campaign):
     _recovered(campaign("partial_cut"))
+
+
+def test_robot_hosts_stop_naming_the_ground_station_killed_mid_run(campaign):
+    """The ground station SIGKILLed 1 s into Task 2: each robot host holds zero, then, the ground still gone
+    after --ground-lost-s (3 s here), stops with 4 (NODE_FAILURE) naming the ground station and when it left."""
+    f = campaign("ground_killed")
+    fault = f["faults"][0]
+    assert fault["killed_pids"]
+    for r in NAMES:
+        h = f["hosts"][r]
+        assert h["status"] == 4 and h["exit"] == 4 and h["ended_by"] is None, (r, h)
+        assert len(h["reasons"]) == 1 and "(the ground station): the ground station left mid-run (" in h["reasons"][0]
+        assert "s into Task 2 (of 20 s)" in h["reasons"][0], h["reasons"]
+        c = fault["commands"][r]
+        assert c["n"] > 0 and c["held"] > 0, (r, c)             # it held zero until its supervisor stopped it
+        assert c["stale_nonzero"] == 0 and c["held_max_abs_v"] == 0.0 and c["held_max_abs_w"] == 0.0, (r, c)
+        assert c["max_age_nonzero_s"] <= HOLD_S + MARGIN_S, (r, c)

@@ -22,6 +22,10 @@ kind                faults (offsets from the task switch, s)
                     Task 2 30 s: the restart took 17 s at load 13
 ``partial``         ``network.leader_access: [ugv1]`` (ugv2, ugv3 through relays), no fault
 ``partial_cut``     the same, ugv1's link down 2 s at 3
+``ground_killed``   every process of the ground station SIGKILLed at 1 (mid-run); the
+                    robot hosts run with ``--ground-lost-s 3`` and must stop with 4
+                    naming the ground station, their robots holding zero (no figures
+                    from the ground: it has no summary)
 ==================  =================================================================
 
 One run per kind: a run's start-up, Task 1 and end cost ~30-40 s of the machine at
@@ -51,10 +55,11 @@ from .multihost import MultiHostRun
 from .netns import NetBed
 
 HOSTS = ("ground", "ugv1", "ugv2", "ugv3")
-KINDS = ("clean", "links", "restart", "partial", "partial_cut")
+KINDS = ("clean", "links", "restart", "partial", "partial_cut", "ground_killed")
 HOLD_S = 0.5          # the controllers' leader_hold_s (default)
 AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
-TVF_S = {"clean": 8.0, "links": 32.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0}
+TVF_S = {"clean": 8.0, "links": 32.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0, "ground_killed": 20.0}
+GROUND_LOST_S = 3.0   # ground_killed: the robot hosts' --ground-lost-s
 # links: (host, offset into Task 2 [s], length [s]) of each cut, in order; then the limit and the final cut
 LINK_CUTS = (("ground", 1.0, 2.0), ("ugv1", 4.0, 0.5), ("ugv2", 5.5, 2.0), ("ugv3", 8.5, 5.0))
 LIMIT_AT_S, FINAL_CUT_BEFORE_END_S = 26.0, 2.0    # 2 s: the switch line reaches us late on a loaded host
@@ -102,7 +107,8 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
     bed.up()
     try:
         for h in HOSTS:
-            run.start(h)
+            run.start(h, *(("--ground-lost-s", f"{GROUND_LOST_S:g}") if kind == "ground_killed" and h != "ground"
+                           else ()))
         if not run.wait_log("ground", "task switch at", 240):
             raise RuntimeError(f"{kind}: no task switch on the ground station within 240 s "
                                f"(logs in {root / 'ground' / 'logs'})")
@@ -145,8 +151,13 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
                            "t_up": run.mark("ugv2 restarted"), "killed_pids": killed, "rejoined": rejoined})
         elif kind == "partial_cut":
             outage("ugv1", 3.0, 2.0)
+        elif kind == "ground_killed":
+            _at(t0 + 1.0)
+            down = run.mark("ground killed")
+            faults.append({"name": "ground station killed mid-run", "host": "ground", "t_down": down,
+                           "t_up": None, "killed_pids": run.kill_host("ground")})
         statuses = run.wait(timeout_s)
-        if kind == "links":
+        if kind in ("links", "ground_killed"):
             faults[-1]["t_up"] = time.time()
     finally:
         run.stop()
@@ -180,6 +191,8 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
                 topic = f"/{r}/leader_relay" if partial else "/leader/state"
                 row["robots"][r] = analysis.outage_figures(mission, d, r, f["t_down"], f["t_up"], HOLD_S, topic,
                                                            after_s=AFTER_S)
+        if mission is None and f.get("t_up") is not None:     # no ground summary: the robots' commands only
+            row["commands"] = {r: _commands_after(robot_dirs[r][-1] / "bag", r, f["t_down"]) for r in sc.robot_names}
         out["faults"].append(row)
     if mission is not None:
         out["summary"] = json.loads((ground / "summary.json").read_text())
@@ -195,9 +208,23 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
     out["realtime_factor"] = {r: analysis.realtime_factor(d / "bag", r, sc.dt) for r in sc.robot_names
                               for d in robot_dirs[r][-1:]}
     out["load"] = _load()
-    out["counts"] = analysis.message_counts(ground, [robot_dirs[r] for r in sc.robot_names], sc.robot_names)
+    if kind != "ground_killed":       # the killed ground station's bag was never closed, its nodes wrote no stats
+        out["counts"] = analysis.message_counts(ground, [robot_dirs[r] for r in sc.robot_names], sc.robot_names)
     (root / "figures.json").write_text(json.dumps(out, indent=2, default=str))
     return out
+
+
+def _commands_after(bag: Path, robot: str, t_down: float) -> dict[str, Any]:
+    """The robot's commands from ``t_down`` (wall s) on, from its own bag: how many, how many held (sample older
+    than leader_hold_s), non-zero ones on a sample older than leader_hold_s + 0.1 s, the largest age of a non-zero
+    one, the largest |v| and |w| after the sample was leader_hold_s old."""
+    cmds = [c for c in analysis.commands(bag, robot, "/leader/state") if c[0] >= int(t_down * analysis.NS)]
+    nonzero = [c for c in cmds if c[1] != 0.0 or c[2] != 0.0]
+    held = [c for c in cmds if c[3] > HOLD_S]
+    return {"n": len(cmds), "held": len(held), "stale_nonzero": sum(1 for c in nonzero if c[3] > HOLD_S + 0.1),
+            "max_age_nonzero_s": max((c[3] for c in nonzero), default=0.0),
+            "held_max_abs_v": max((abs(c[1]) for c in held), default=0.0),
+            "held_max_abs_w": max((abs(c[2]) for c in held), default=0.0)}
 
 
 __all__ = ["HOSTS", "KINDS", "make_config", "run_campaign"]
