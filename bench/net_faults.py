@@ -10,7 +10,7 @@ robots' commands during the outage, formation error during / after (max over the
 ``testbed.analysis.formation_error``: distance to the reference built from the leader as it
 was), recovery (the first fresh leader sample after the link returned; the time until the
 error is back under 0.25 m for the 4 s after), the messages lost on the way to the ground
-station's recorder (published by the robot hosts' nodes less what it holds), what the ground
+station's recorder (stamped during the outage: in the robot's own bag, not in the ground's), what the ground
 recorder and the robots' own recorders hold. Figures go to DIR/<kind>/figures.json and
 bench/results/net_faults.json.
 """
@@ -60,12 +60,17 @@ def rows(figures: dict) -> list[str]:
         back = ", ".join(f"{r} {_fmt(x['leader_back_s'], ' s')} / "
                          f"{'not within ' + format(robots[r]['error']['after_s'], 'g') + ' s' if x['error_settled_s'] is None else _fmt(x['error_settled_s'], ' s')}"
                          for r, x in zip(hit, rec))
-        lost = {t: c["lost_at_ground"] for t, c in counts.items() if t.split("/")[1] in hit}
         held_g = sum(c["recorded_ground"] for t, c in counts.items() if t.split("/")[1] in hit)
         pub = sum(c["published"] for t, c in counts.items() if t.split("/")[1] in hit)
         local = sum(c["recorded_local"] for t, c in counts.items() if t.split("/")[1] in hit)
-        out.append(f"| {f['name']} | {'; '.join(cmds)} | {err} | {back} | "
-                   f"{sum(lost.values())} of {pub} ({', '.join(f'{t.rsplit(chr(47), 1)[1]} {n}' for t, n in lost.items())}) | "
+        if all("lost_in_window" in robots[r] for r in hit):      # stamped during the outage (one run, many faults)
+            lost = {f"{r}/{t.rsplit(chr(47), 1)[1]}": n for r in hit for t, n in robots[r]["lost_in_window"].items()}
+            lost_txt = f"{sum(lost.values())} in the window ({', '.join(f'{t} {n}' for t, n in lost.items())})"
+        else:                                                     # a run of this fault alone: the whole run
+            lost = {t: c["lost_at_ground"] for t, c in counts.items() if t.split("/")[1] in hit}
+            lost_txt = (f"{sum(lost.values())} of {pub} "
+                        f"({', '.join(f'{t.rsplit(chr(47), 1)[1]} {n}' for t, n in lost.items())})")
+        out.append(f"| {f['name']} | {'; '.join(cmds)} | {err} | {back} | {lost_txt} | "
                    f"ground {held_g}, robots' own {local} | {restarted(figures, f)} |")
     return out
 

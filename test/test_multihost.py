@@ -430,7 +430,10 @@ def test_links_down_robots_predict_then_hold_zero_then_take_the_leader_up_again(
                 assert x["commands"]["max_age_s"] < 0.5 and x["commands"]["held"] == 0, (r, x["commands"])
     _own_record_complete(f)
     lost = {t: c["lost_at_ground"] for t, c in f["counts"].items()}
-    assert lost["/ugv3/odom"] > 100 and lost["/ugv2/odom"] > 20      # 5 s and 2 s at 50 Hz, less what was resent
+    # cuts under the 4 s lease are repaired from the writers' 1000-step history; ugv3's 5 s cut outlived it (the
+    # ground dropped ugv3's participant and its unacknowledged samples): lost for good, ~250 beyond the others'
+    # (all three lost the 256 kbit/s and the final cut alike)
+    assert lost["/ugv3/odom"] > lost["/ugv1/odom"] + 100, lost
     assert all(c["recorded_ground"] > 0 for c in f["counts"].values() if c["published"] > 0)   # estop: none sent
 
 

@@ -38,7 +38,7 @@ from ..core.leader_relay import FUTURE, OLDER, UNUSABLE, judge_sample
 from . import topics
 from .checks import memo_check
 from .convert import stamp_ns
-from .qos import CONTROL_QOS
+from .qos import CONTROL_QOS, RECORDED_QOS
 
 LEADER_RELAY = "leader_relay"     # relative: /<robot>/leader_relay, uav_ugv_msgs/msg/LeaderState
 
@@ -62,7 +62,10 @@ class RelayInput:
         self.hold_ns = int(float(node.get_parameter("leader_hold_s").value) * 1e9)
         self.relayed_ns = -1                      # leader stamp of the freshest sample taken [ns]
         self.sources: dict[str, int] = {}         # source -> samples taken from it (stats)
-        self.pub = node.create_publisher(LeaderStateMsg, LEADER_RELAY, CONTROL_QOS)
+        # recorded (the robot's own recorder, the ground's): the writer history of every recorded topic (ros/qos.py);
+        # a link back after a cut repairs a burst of leader samples at once, each fresher, each relayed: at depth 10
+        # the robot's own recorder lost 4 of 1318 relays on the bed
+        self.pub = node.create_publisher(LeaderStateMsg, LEADER_RELAY, RECORDED_QOS)
         if self.direct:
             node.create_subscription(LeaderStateMsg, topics.LEADER_STATE, lambda m: self.offer(m, "leader"),
                                      CONTROL_QOS)

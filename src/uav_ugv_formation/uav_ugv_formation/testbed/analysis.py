@@ -31,6 +31,7 @@ the test bed; chrony/PTP on real machines, docs/multihost.md).
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -43,6 +44,7 @@ from ..bag.reader import count_messages, open_bag
 from ..core.efd import efd_offset
 from ..core.scenario import Scenario
 from ..core.tvf import LeaderPlanar, tvf_reference
+from ..ros.convert import leader_planar      # the graph's own conversion (a rosbags message has the same fields)
 
 NS = 1_000_000_000
 
@@ -62,13 +64,6 @@ def read(bag_dir: Path, topics: Iterable[str]) -> dict[str, list[tuple[int, int,
     return out
 
 
-def leader_planar_of(msg: Any) -> LeaderPlanar:
-    return LeaderPlanar(np.array([msg.pose.position.x, msg.pose.position.y]),
-                        np.array([msg.twist.linear.x, msg.twist.linear.y]),
-                        np.array([msg.accel.linear.x, msg.accel.linear.y]),
-                        float(msg.euler.z), float(msg.yaw_rate), float(msg.yaw_acceleration))
-
-
 @dataclass
 class Mission:
     """What the ground station knew: leader states, Task-2 time by stamp, δ_j."""
@@ -86,7 +81,7 @@ class Mission:
         d = read(ground / "bag", ["/leader/state", "/formation/shape"])
         lt = np.array([st for st, _, _ in d["/leader/state"]])
         order = np.argsort(lt, kind="stable")
-        leader = [leader_planar_of(d["/leader/state"][i][2]) for i in order]
+        leader = [leader_planar(d["/leader/state"][i][2]) for i in order]
         shapes = sorted((st, float(m.task_time)) for st, _, m in d["/formation/shape"] if int(m.phase) == 2)
         return cls(sc, lt[order], leader, np.array([a for a, _ in shapes]), np.array([b for _, b in shapes]),
                    {n: float(v) for n, v in s["tvf"]["delta_rad"].items()})
@@ -220,5 +215,33 @@ def message_counts(ground: Path, robot_dirs: Sequence[Sequence[Path]], robots: S
     return out
 
 
-__all__ = ["Mission", "commands", "formation_error", "message_counts", "outage_figures", "published", "read",
-           "realtime_factor"]
+@functools.lru_cache(maxsize=32)
+def _header_stamps(bag_dir: str, prefix: str) -> dict[str, np.ndarray]:
+    """Header stamps [ns] of every message of the topics under ``prefix`` in a bag (raw CDR, not decoded)."""
+    from ..supervisor.rosio import stamp_of
+
+    bag = open_bag(bag_dir)
+    out: dict[str, list[int]] = {}
+    for m in bag.messages([t for t in bag.topics if t.startswith(prefix)]):
+        out.setdefault(m.topic, []).append(stamp_of(m.data))
+    return {t: np.array(v, dtype=np.int64) for t, v in out.items()}
+
+
+def lost_in_window(ground: Path, robot_dirs: Sequence[Path], robot: str, t_down: float, t_up: float) -> dict[str, int]:
+    """Per topic of ``robot``: the messages stamped in [t_down, t_up] (wall s) in the robot's own bags (its
+    host's runs: all it published, the tests check them complete) less those of the ground station's bag
+    stamped in the same window (whenever they arrived: a repair after the link came back counts as held)."""
+    lo, hi = int(t_down * NS), int(t_up * NS)
+    g = _header_stamps(str(ground / "bag"), f"/{robot}/")
+    out: dict[str, int] = {}
+    for d in robot_dirs:
+        for topic, st in _header_stamps(str(d / "bag"), f"/{robot}/").items():
+            out[topic] = out.get(topic, 0) + int(((st >= lo) & (st <= hi)).sum())
+    for topic in out:
+        gs = g.get(topic, np.array([], dtype=np.int64))
+        out[topic] -= int(((gs >= lo) & (gs <= hi)).sum())
+    return out
+
+
+__all__ = ["Mission", "commands", "formation_error", "lost_in_window", "message_counts", "outage_figures",
+           "published", "read", "realtime_factor"]

@@ -34,7 +34,8 @@ low load (twice that at load 15), so ``links`` shares them between the six link 
 are its own.
 
 Each fault's figures, per robot: :func:`testbed.analysis.outage_figures` over the
-fault window (recovery looked for in the ``AFTER_S`` = 10 s after it); the formation
+fault window (recovery looked for in the ``AFTER_S`` = 10 s after it; ``lost_in_window``: the
+messages stamped in the window that the robot's own bag holds and the ground's does not); the formation
 error's maximum over the 2 s before ``SETTLED_AT`` (``settled_2s_max_m``: the end of
 Task 2, or for ``links`` the start of the 256 kbit/s limit); per host: exit status, reasons, the processes (pids unchanged: nobody
 restarted but the killed host); the message counts (published per host, recorded on
@@ -191,6 +192,8 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
                 topic = f"/{r}/leader_relay" if partial else "/leader/state"
                 row["robots"][r] = analysis.outage_figures(mission, d, r, f["t_down"], f["t_up"], HOLD_S, topic,
                                                            after_s=AFTER_S)
+                row["robots"][r]["lost_in_window"] = analysis.lost_in_window(ground, robot_dirs[r], r, f["t_down"],
+                                                                             f["t_up"])
         if mission is None and f.get("t_up") is not None:     # no ground summary: the robots' commands only
             row["commands"] = {r: _commands_after(robot_dirs[r][-1] / "bag", r, f["t_down"]) for r in sc.robot_names}
         out["faults"].append(row)
