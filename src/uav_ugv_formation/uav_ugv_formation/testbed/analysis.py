@@ -166,6 +166,7 @@ def outage_figures(m: Mission, robot_dir: Path, robot: str, t_down: float, t_up:
                      "max_age_nonzero_s": max((c[3] for c in during if c[1] != 0.0 or c[2] != 0.0), default=0.0),
                      "held": len(held), "zero_from_s": None if first_zero is None else (first_zero[0] - down) / NS,
                      "age_at_zero_s": None if first_zero is None else first_zero[3],
+                     "stale_flag_at_zero": None if first_zero is None else flags.get(first_zero[0]),
                      "stale_nonzero": sum(1 for c in stale if c[1] != 0.0 or c[2] != 0.0),
                      "stale_max_abs_v": max((abs(c[1]) for c in stale), default=0.0),
                      "stale_max_abs_w": max((abs(c[2]) for c in stale), default=0.0),
