@@ -49,7 +49,7 @@ def rows(figures: dict) -> list[str]:
                     if c["held"] else f"no hold ({c['n']} commands)")
             cmds.append(f"{r}: max \\|v\\| {c['max_abs_v']:.2f} m/s, \\|w\\| {c['max_abs_w']:.2f} rad/s, non-zero on a sample "
                         f"<= {_fmt(c.get('max_age_nonzero_s'), ' s')} old, {held}, {c['stale_nonzero']} stale non-zero")
-        def worst(rs, window):
+        def worst(rs, window, robots=robots):
             vals = [robots[r]["error"][window]["max_m"] for r in rs]
             vals = [v for v in vals if v is not None and v == v]
             return max(vals) if vals else None

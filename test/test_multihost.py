@@ -14,7 +14,6 @@ import json
 import math
 import random
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,7 +22,7 @@ import yaml
 from graph_util import REPO, SCRIPTS
 
 from uav_ugv_formation.core.errors import ScenarioError
-from uav_ugv_formation.core.leader_relay import (LeaderSample, freshest, hops, jerk_bounds, parse_network, predict,
+from uav_ugv_formation.core.leader_relay import (LeaderSample, freshest, hops, jerk_bounds, predict,
                                                  prediction_bound)
 from uav_ugv_formation.core.scenario import load_scenario
 
@@ -99,6 +98,13 @@ def test_network_environment_of_a_host():
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("config/fastdds_net.xml")
     mine = network_env(_opts("ground"), {"FASTRTPS_DEFAULT_PROFILES_FILE": "/x.xml"})
     assert "FASTRTPS_DEFAULT_PROFILES_FILE" not in mine and mine["ROS_DISCOVERY_SERVER"] is None
+    # scripts/_common.sh's own default (UAV_FASTDDS_PROFILE names it) is not the user's: replaced
+    default = str(REPO / "config" / "fastdds_default.xml")
+    ours = network_env(_opts("ugv1"), {"FASTRTPS_DEFAULT_PROFILES_FILE": default, "UAV_FASTDDS_PROFILE": default})
+    assert ours["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("config/fastdds_net.xml")
+    assert ours["UAV_FASTDDS_PROFILE"] == ours["FASTRTPS_DEFAULT_PROFILES_FILE"]
+    given = network_env(_opts("ugv1", argv=["--fastdds-profile", default]), {})
+    assert given["FASTRTPS_DEFAULT_PROFILES_FILE"] == default
     xml = (REPO / "config" / "fastdds_net.xml").read_text()
     assert "<useBuiltinTransports>false</useBuiltinTransports>" in xml and "SHM" not in xml
 
@@ -262,10 +268,10 @@ def test_relay_judges_samples_by_validity_clock_and_freshness():
 
 def _leader_task2(sc):
     """The Sec. 7.1 leader flown over Task 2 (its own dynamics, as the batch simulator flies it)."""
-    from uav_ugv_formation.core.quadrotor import leader_from_config
+    from uav_ugv_formation.core.leader import build_leader
     from uav_ugv_formation.core.tvf import LeaderPlanar
 
-    leader = leader_from_config(sc.leader, sc.dt)
+    leader = build_leader(sc.leader, sc.dt)
     out = []
     n = int(round(sc.tvf_duration_s / sc.dt))
     for k in range(n):

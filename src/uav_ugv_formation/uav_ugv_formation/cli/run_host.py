@@ -31,8 +31,10 @@ Network (the environment of every process started here, and of the supervisor):
 * ``--domain-id N``: ``ROS_DOMAIN_ID`` (else the environment's, 0 by default):
   one id per lab fleet, the same on every host of a run.
 * ``--fastdds-profile FILE`` (default ``config/fastdds_net.xml``, unless
-  ``FASTRTPS_DEFAULT_PROFILES_FILE`` is set): UDPv4 only, no shared memory
-  (``useBuiltinTransports`` false), discovery lease 4 s announced every 1 s.
+  ``FASTRTPS_DEFAULT_PROFILES_FILE`` names a profile of the user's: the one
+  ``scripts/_common.sh`` chose, which ``UAV_FASTDDS_PROFILE`` names, is
+  replaced): UDPv4 only, no shared memory (``useBuiltinTransports`` false),
+  discovery lease 4 s announced every 1 s.
 
 Robot hosts: ``--resume STATE_JSON`` rejoins a run after this host's processes
 died: the plant starts from the robot's last saved state (``DIR/state.json`` of
@@ -75,11 +77,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ..core.errors import ScenarioError
+from ..core.enums import Mode
 from ..supervisor.ground import LOST_S
 from ..supervisor.hosts import GROUND, hosts_of, make_host_plan
 from ..supervisor.plan import scripts_dir
-from .run_scenario import Options, UsageError, _node_name, _Parser, _positive, prepare_out, run_plan
+from ..supervisor.options import Options, UsageError, _node_name, _Parser, _positive, begin
+from ..supervisor.run import run_dir, run_plan
 
 PROG = "run_host.sh"
 # --silence-s across hosts: a robot computer's process whose nodes saw the end leaves in up to 3 x 2 s (each node
@@ -154,7 +157,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     if a.fastdds_profile and not Path(a.fastdds_profile).is_file():
         raise UsageError(f"--fastdds-profile: no such file {a.fastdds_profile!r}")
     return HostOptions(config=config.resolve(), case=int(a.case) if a.case else None,
-                       out=Path(a.out) if a.out else None, mode="realtime", compose=a.compose,
+                       out=Path(a.out) if a.out else None, mode=Mode.REALTIME, compose=a.compose,
                        record=not a.no_record, quiet=a.quiet, stall_s=a.stall_s, silence_s=a.silence_s,
                        startup_s=a.startup_s, exit_s=a.exit_s, kill_after_s=a.kill_after_s, host=a.host,
                        discovery=a.discovery, serve_discovery=a.serve_discovery or "", domain_id=a.domain_id,
@@ -170,9 +173,12 @@ def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[st
     out: dict[str, Optional[str]] = {"ROS_LOCALHOST_ONLY": None, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
                                      "RMW_IMPLEMENTATION": env.get("RMW_IMPLEMENTATION") or "rmw_fastrtps_cpp"}
     own = env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or env.get("FASTDDS_DEFAULT_PROFILES_FILE")
+    if own and own == env.get("UAV_FASTDDS_PROFILE"):
+        own = None        # scripts/_common.sh's default (fastdds_default.xml: SHM and UDP), not the user's
     if opts.fastdds_profile or not own:
         out["FASTRTPS_DEFAULT_PROFILES_FILE"] = opts.fastdds_profile or str(root / "config" / "fastdds_net.xml")
         out["FASTDDS_DEFAULT_PROFILES_FILE"] = None
+        out["UAV_FASTDDS_PROFILE"] = out["FASTRTPS_DEFAULT_PROFILES_FILE"]      # the profile chosen here
     out["ROS_DISCOVERY_SERVER"] = None if opts.discovery == "multicast" else opts.discovery
     if opts.domain_id is not None:
         out["ROS_DOMAIN_ID"] = str(opts.domain_id)
@@ -180,32 +186,17 @@ def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[st
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__)
-        return 0 if argv else 2
-    try:
-        opts = parse_args(argv)
-    except UsageError as exc:
-        print(f"{PROG}: {exc} (see --help)", file=sys.stderr)
-        return 2
-    from ..core.scenario import load_scenario
-
-    try:
-        sc = load_scenario(opts.config, case=opts.case, deployment_field=opts.host == GROUND)
-    except ScenarioError as exc:
-        print(f"{PROG}: bad scenario {opts.config}: {exc}", file=sys.stderr)
-        return 2
+    started = begin(argv, __doc__ or "", PROG, parse_args, deployment_field=lambda o: o.host == GROUND)
+    if isinstance(started, int):
+        return started
+    opts, sc = started
     if opts.host not in hosts_of(sc):
         print(f"{PROG}: HOST: {opts.host!r} is not a host of {opts.config.name} ({', '.join(hosts_of(sc))})",
               file=sys.stderr)
         return 2
-    out = (opts.out or scripts_dir().parent / "bags" / f"{sc.name}_{opts.host}_{time.strftime('%Y%m%d_%H%M%S')}")
-    out = out.resolve()
-    try:
-        prepare_out(out, opts.record)
-    except UsageError as exc:
-        print(f"{PROG}: {exc}", file=sys.stderr)
+    out = run_dir(PROG, opts.out, scripts_dir().parent / "bags" / f"{sc.name}_{opts.host}_{time.strftime('%Y%m%d_%H%M%S')}",
+                  opts.record)
+    if out is None:
         return 2
     if opts.resume is not None and opts.resume != (out / "state.json"):   # the plant resumes from DIR/state.json
         (out / "state.json").write_bytes(opts.resume.read_bytes())

@@ -53,6 +53,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .enums import XiW
+from .schema import key
+
 
 def wrap_angle(a: float) -> float:
     """Wrap an angle to [−π, π)."""
@@ -63,11 +66,11 @@ def wrap_angle(a: float) -> float:
 class KinematicGains:
     """Gains of (24) / (31): K_x [1/s], K_y [rad/m²], K_θ [rad/m], K_v [m/s]."""
 
-    K_x: float
-    K_y: float
-    K_theta: float
-    K_v: float
-    xi_w: str = "off"   # "off" or "paper" (eq. 33 as printed)
+    K_x: float = key(unit="1/s", doc="K_x", positive=True)
+    K_y: float = key(unit="rad/m²", doc="K_y", positive=True)
+    K_theta: float = key(unit="rad/m", doc="K_θ", positive=True)
+    K_v: float = key(unit="m/s", doc="K_v", positive=True)
+    xi_w: XiW = key(XiW.OFF, "", "off, or paper (eq. 33 as printed)")
 
 
 @dataclass(frozen=True)
@@ -150,6 +153,26 @@ def control_law(e: np.ndarray, ref: Reference, gains: KinematicGains, xi_w: floa
     v_c = v_r * math.cos(e[2]) + gains.K_x * e[0]
     w_c = ref.w + kv * gains.K_y * e[1] + kv * gains.K_theta * math.sin(e[2]) + xi_w
     return v_c, w_c
+
+
+def predict_pose(q: np.ndarray, v: float, w: float, tau: float, d: float) -> np.ndarray:
+    """The pose of (11) ``tau`` [s] ahead at constant (``v`` [m/s], ``w`` [rad/s]): exact, (3,) [m, m, rad].
+
+    (11) moves the point P = C + d (cos θ, sin θ) at distance ``d`` [m] ahead of the axle centre C,
+    and C moves on an arc: C' = C + (v/w)(sin θ' − sin θ, cos θ − cos θ'), θ' = θ + w τ (a straight
+    line v τ (cos θ, sin θ) as w → 0, by the series of the same form). ``q`` = (x, y, θ) of P.
+    Latency compensation: a command computed from odometry that is ``tau`` old when it acts, acts on
+    the predicted pose (bench/latency.py).
+    """
+    x, y, th = float(q[0]), float(q[1]), float(q[2])
+    th2 = th + w * tau
+    a = w * tau
+    if abs(a) > 1e-6:
+        dcx, dcy = (v / w) * (math.sin(th2) - math.sin(th)), (v / w) * (math.cos(th) - math.cos(th2))
+    else:                       # sin(θ + a) − sin θ = a cos θ − a²/2 sin θ + O(a³), times v τ / a
+        dcx = v * tau * (math.cos(th) - 0.5 * a * math.sin(th))
+        dcy = v * tau * (math.sin(th) + 0.5 * a * math.cos(th))
+    return np.array([x + dcx + d * (math.cos(th2) - math.cos(th)), y + dcy + d * (math.sin(th2) - math.sin(th)), th2])
 
 
 def lyapunov(e: np.ndarray, gains: KinematicGains) -> float:

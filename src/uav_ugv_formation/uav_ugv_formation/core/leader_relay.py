@@ -54,7 +54,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Optional, Sequence
+from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -86,37 +86,28 @@ def full_access(names: Sequence[str]) -> LeaderAccess:
     return LeaderAccess(tuple(names), {n: tuple(m for m in names if m != n) for n in names})
 
 
-def parse_network(raw: Optional[Mapping[str, Any]], names: Sequence[str]) -> LeaderAccess:
-    """The ``network`` section; ScenarioError naming the key on bad input."""
-    from .validate import check_keys
+def leader_access(direct: Optional[Sequence[str]], neighbours: Optional[Mapping[str, Sequence[str]]],
+                  names: Sequence[str]) -> LeaderAccess:
+    """The ``network`` section (typed: :class:`sections.NetworkSection`) checked against ``robots.names``.
 
+    ``direct``: the robots of ``network.leader_access`` (None: ``all``); ``neighbours``: whom each robot
+    listens to (None: every other robot). ScenarioError naming the key when a name is not a robot, a robot
+    lists itself, or some robot has no relay path from the leader (:func:`hops`).
+    """
     names = list(names)
-    if raw is None:
-        return full_access(names)
-    if not isinstance(raw, Mapping):
-        raise ScenarioError("network", f"expected a mapping, got {raw!r}")
-    check_keys(raw, "network", {"leader_access", "neighbours"})
-    access = raw.get("leader_access", "all")
-    if access == "all":
-        access = list(names)
-    if not isinstance(access, Sequence) or isinstance(access, str) or not access:
-        raise ScenarioError("network.leader_access", f"expected 'all' or a non-empty list of robot names, got {access!r}")
+    access = list(names) if direct is None else list(direct)
     bad = [a for a in access if a not in names]
     if bad or len(set(access)) != len(access):
         raise ScenarioError("network.leader_access", f"must list distinct robots of {names}, got {list(access)}")
-    nbrs_raw = raw.get("neighbours", None)
-    neighbours: dict[str, tuple[str, ...]] = {n: tuple(m for m in names if m != n) for n in names}
-    if nbrs_raw is not None:
-        if not isinstance(nbrs_raw, Mapping):
-            raise ScenarioError("network.neighbours", f"expected a mapping robot -> list of robots, got {nbrs_raw!r}")
-        for r, lst in nbrs_raw.items():
-            key = f"network.neighbours.{r}"
-            if r not in names:
-                raise ScenarioError(key, f"{r!r} is not a robot of {names}")
-            if not isinstance(lst, Sequence) or isinstance(lst, str) or any(m not in names or m == r for m in lst):
-                raise ScenarioError(key, f"expected a list of other robots of {names}, got {lst!r}")
-            neighbours[str(r)] = tuple(str(m) for m in lst)
-    la = LeaderAccess(tuple(n for n in names if n in access), neighbours)
+    table: dict[str, tuple[str, ...]] = {n: tuple(m for m in names if m != n) for n in names}
+    for r, lst in (neighbours or {}).items():
+        key = f"network.neighbours.{r}"
+        if r not in names:
+            raise ScenarioError(key, f"{r!r} is not a robot of {names}")
+        if any(m not in names or m == r for m in lst):
+            raise ScenarioError(key, f"expected a list of other robots of {names}, got {list(lst)!r}")
+        table[str(r)] = tuple(str(m) for m in lst)
+    la = LeaderAccess(tuple(n for n in names if n in access), table)
     far = [n for n, h in hops(la, names).items() if h is None]
     if far:
         raise ScenarioError("network.neighbours", f"no relay path from a robot of network.leader_access "
@@ -198,4 +189,4 @@ def jerk_bounds(times: np.ndarray, acc: np.ndarray, yaw_acc: np.ndarray) -> tupl
 
 
 __all__ = ["FUTURE", "OLDER", "TAKE", "UNUSABLE", "LeaderAccess", "LeaderSample", "freshest", "full_access", "hops",
-           "jerk_bounds", "judge_sample", "parse_network", "predict", "prediction_bound"]
+           "jerk_bounds", "judge_sample", "leader_access", "predict", "prediction_bound"]

@@ -29,7 +29,7 @@ turns it into exit status 6.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
@@ -37,15 +37,17 @@ import numpy as np
 from .bounds import divergence
 from .efd import EFD
 from .field import FieldChoice
-from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, DeploymentOutcome, FormationControllerCore,
-                        ShapeBroadcasterCore, ShapeSample)
+from .enums import CompareWith
+from .formation import (PHASE_DEPLOYMENT, PHASE_DONE, PHASE_TVF, ControlOutput, DeploymentOutcome,
+                        FormationControllerCore, ShapeBroadcasterCore, ShapeSample)
 from .ipf import IPF
+from .kinematic import predict_pose, tracking_error
 from .metrics import PAPER_DEPLOYMENT_SWITCH_S, PAPER_TABLE2, TABLE2_ROWS, table2
-from .quadrotor import LeaderState, leader_from_config
+from .leader import LeaderState, build_leader
 from .scenario import Scenario
 from .torque import RobustTorqueController, VelocityServo
 from .tvf import LeaderPlanar
-from .ugv import FrictionDisturbance, UGVPlant
+from .ugv import FrictionDisturbance, UGVPlant, friction_models
 
 
 def leader_planar(s: LeaderState) -> LeaderPlanar:
@@ -111,7 +113,7 @@ def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, d
     :func:`status.summary_verdict`.
     """
     reasons = list(diverged) + (divergence(sc, rows) or [])
-    paper = PAPER_TABLE2.get(sc.case, {}) if sc.compare_with == "table2" else {}
+    paper = PAPER_TABLE2.get(sc.case, {}) if sc.compare_with == CompareWith.TABLE2 else {}
     per_robot = {}
     for j, name in enumerate(sc.robot_names):
         per_robot[name] = {**rows[j], "paper": {r: paper[r][j] for r in TABLE2_ROWS if j < len(paper.get(r, []))}}
@@ -132,13 +134,6 @@ def run_summary(sc: Scenario, choice: FieldChoice, outcome: DeploymentOutcome, d
     }
 
 
-def friction_models(sc: Scenario) -> list[FrictionDisturbance]:
-    """Per-robot friction/disturbance models, δ_j drawn from the scenario seed (robot order)."""
-    rng = np.random.default_rng(sc.seed)
-    deltas = rng.uniform(0.0, 1.0, sc.n_robots)
-    return [FrictionDisturbance(float(d), sc.friction[0], sc.friction[1], sc.disturbance) for d in deltas]
-
-
 def velocity_loops(sc: Scenario, models: list[FrictionDisturbance]) -> list:
     """Case 2: the robust torque loop (45) per robot; Case 1: the velocity servo."""
     if sc.case == 2:
@@ -156,7 +151,7 @@ def make_plant(sc: Scenario, models: list[FrictionDisturbance], rows: Optional[S
 
 @dataclass
 class SimParts:
-    """What a batch run steps, built once per run (``simulate`` and bench/perf.py's timed copy of it)."""
+    """What a batch run steps, built once per run (by :func:`sim_parts`, or given to :func:`simulate`)."""
 
     leader: Any
     broadcaster: ShapeBroadcasterCore
@@ -168,7 +163,7 @@ class SimParts:
 
 def sim_parts(sc: Scenario) -> SimParts:
     """Leader at the hover point, broadcaster, plant, velocity loops and controllers of ``sc``."""
-    leader = leader_from_config(sc.leader, sc.dt)
+    leader = build_leader(sc.leader, sc.dt)
     l0 = leader.state
     models = friction_models(sc)
     return SimParts(leader, ShapeBroadcasterCore(sc, np.array([l0.x, l0.y]), float(l0.psi)), make_plant(sc, models),
@@ -186,16 +181,57 @@ def next_task_time(shape: ShapeSample, dt: float) -> float:
     return shape.task_time + dt if shape.phase != PHASE_DEPLOYMENT else 0.0
 
 
-def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None) -> SimulationResult:
+def seen_step(k: int, previous: int, latency_steps: int) -> int:
+    """The plant step whose state the graph acts on at step k: src_k = max(src_{k-1}, k − L_k), in [0, k].
+
+    A realtime graph acts on the latest odometry it has, so src never goes back (messages arrive in order);
+    ``latency_steps`` L_k >= 0 is how old that odometry is at the plant's tick.
+    """
+    return min(k, max(previous, k - max(0, int(latency_steps)), 0))
+
+
+@dataclass(frozen=True)
+class StepView:
+    """One step of :func:`simulate` as its ``on_step`` hook sees it, before the plant and leader advance."""
+
+    k: int
+    t: float                          # t_k [s]
+    leader: LeaderState               # L_k
+    planar: LeaderPlanar              # L_k in the plane
+    states: np.ndarray                # (N, 5) plant states q_k, (x, y, θ, v, w)
+    shape: ShapeSample                # S_k
+    outputs: list[ControlOutput]      # each controller's output at step k
+    taus: np.ndarray                  # (N, 2) wheel torques applied over [t_k, t_k + dt) [N m]
+
+
+def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = None,
+             parts: Optional[SimParts] = None, on_step: Optional[Callable[[StepView], None]] = None,
+             latency: Optional[Callable[[int], int]] = None,
+             horizon: Optional[Callable[[int, int], float]] = None) -> SimulationResult:
     """Run Task 1 then Task 2 of scenario ``sc``; return logs and metrics.
 
     Per step k: leader state L_k; shape S_k from the robots' positions and L_k;
     each controller's command from (q_k, L_k, S_k); the velocity loop; then the
     plant, the leader (tracking Task-2 time S_k.task_time + dt) and the
     deployment references advance by dt.
+
+    ``parts``: the objects to step (default :func:`sim_parts` of ``sc``; bench/perf.py passes
+    them with their calls timed); ``on_step``: called once per step with its :class:`StepView`
+    after the commands and before the plant advances (bench/perf.py times the nodes' message
+    conversions on it). Neither changes the run.
+
+    ``latency`` (None: the lockstep graph, exactly): steps of pose-to-torque latency at step k, as in a
+    realtime graph on a loaded host (:func:`seen_step`): each controller and velocity loop of step k works
+    on the plant state of step src_k instead of k, while the shape's switch test, the logs and the errors
+    (23) reported are of the true state of step k. bench/latency.py measures the loop's margin with it.
+    ``horizon`` (with ``latency``): steps h_k(k, k − src_k) the controllers predict that pose forward by
+    (:func:`kinematic.predict_pose`, with the velocities of the same odometry) before their law: latency
+    compensation as the realtime graph does it (bench/latency.py compares it with none).
     """
     dt = sc.dt
-    parts = sim_parts(sc)
+    parts = sim_parts(sc) if parts is None else parts
+    past: list[np.ndarray] = []             # plant states of steps src_{k-1} .. k (latency only)
+    src = -1
     leader, broadcaster, plant, loops, controllers = (parts.leader, parts.broadcaster, parts.plant, parts.loops,
                                                       parts.controllers)
     logs = [RobotLog() for _ in sc.robot_names]
@@ -209,17 +245,32 @@ def simulate(sc: Scenario, progress: Optional[Callable[[float, int], None]] = No
         shape = broadcaster.step(t, [s[:2] for s in states], lp.p, lp.psi)
         if shape.phase == PHASE_DONE:
             break
+        seen = states
+        if latency is not None:
+            past.append(states.copy())
+            new_src = seen_step(k, src, latency(k))
+            del past[:len(past) - 1 - (k - new_src)]
+            src, seen = new_src, past[0]
         taus = np.zeros((sc.n_robots, 2))
+        outputs = []
         for j, ctrl in enumerate(controllers):
             s = states[j]
-            out = ctrl.step(s[:3], lp, shape)
-            taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), s[3:5], dt)
+            q = seen[j][:3]
+            if horizon is not None and seen is not states:
+                q = predict_pose(q, seen[j][3], seen[j][4], horizon(k, k - src) * dt, sc.ugv.d)
+            out = ctrl.step(q, lp, shape)
+            taus[j] = loops[j].torques(np.array([out.v_c, out.w_c]), seen[j][3:5], dt)
+            if seen is not states:
+                out = replace(out, e=tracking_error(s[:3], out.ref))
+            outputs.append(out)
             ref = out.ref
             logs[j].rows.append([t, shape.phase, *s[:3], *s[3:5], *ref.p, ref.theta, ref.v, ref.w, *out.e,
                                  out.v_c, out.w_c, *taus[j], out.h, out.curve_distance, out.lyapunov,
                                  out.lyap_definite, out.lyap_residual, out.ipf_distance])
             ctrl.advance(dt)
         leader_rows.append([t, *ls.position, *ls.euler, *ls.reference_position, ls.reference_psi, ls.inputs[0]])
+        if on_step is not None:
+            on_step(StepView(k, t, ls, lp, states, shape, outputs, taus))
         plant.step(taus, dt)
         bad = ~np.isfinite(plant.state).all(axis=1)
         if bad.any():

@@ -66,6 +66,7 @@ from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, Trac
 from visualization_msgs.msg import MarkerArray
 
 from ..core import viz
+from ..core.enums import Mode
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
 from ..ros import markers as mk
@@ -101,7 +102,7 @@ class FormationVisualizer(GraphNode):
         self.n_curve = int(self.get_parameter("curve_points").value)
         self.cells = int(self.get_parameter("zero_set_cells").value)
         self.linger = float(self.get_parameter("linger_s").value)
-        self.path = viz.leader_reference_path(sc.leader, sc.tvf_duration_s)
+        self.path = viz.leader_reference_path(sc.leader.reference, sc.tvf_duration_s)
         # recorded: the writers keep RECORD_DEPTH_STEPS steps for a stalled recorder (ros/qos.py); /tf
         # carries one message per robot and one for the leader per step, markers one per marker period
         self.tf_pub = self.create_publisher(TFMessage, topics.TF, recorded_qos(len(self.names) + 1))
@@ -191,11 +192,11 @@ class FormationVisualizer(GraphNode):
             return
         steps = {self.clock.step_of(t.header.stamp) for t in self.tracking.values()}
         k = min(steps)
-        on_grid = k % self.marker_steps == 0 if self.mode == "lockstep" else k >= self.next_marker
+        on_grid = k % self.marker_steps == 0 if self.mode == Mode.LOCKSTEP else k >= self.next_marker
         if len(steps) == 1 and on_grid and k >= self.next_marker:     # every robot's state of step k is in
             # lockstep: only from the shape and leader state of that very step (a visualizer that fell
             # behind and lost them skips this marker period); realtime: the newest ones
-            if self.mode != "lockstep" or (k in self.shapes and k in self.leaders):
+            if self.mode != Mode.LOCKSTEP or (k in self.shapes and k in self.leaders):
                 self.publish_markers(k)
             self.next_marker = (k // self.marker_steps + 1) * self.marker_steps
 

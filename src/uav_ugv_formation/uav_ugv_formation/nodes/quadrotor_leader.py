@@ -26,9 +26,11 @@ reappear at the hover point of Task 1.
 Realtime (``mode: realtime``): a timer of period dt on the node's clock (the
 plant's ``/clock`` under ``use_sim_time``, the wall clock on real robots, where
 no plant runs) advances the leader by one dt per tick (never more: after a
-pause it goes on from the state it had), tracking the Task-2 time
-extrapolated from the latest shape (not when that shape is older than
-``shape_max_age_s``, 0.5 s: then its own Task-2 time), and publishes the state
+pause it goes on from the state it had), tracking the Task-2 time of
+:func:`core.task_clock.track_task_time`: the latest shape's, carried to the
+tick, while that shape is at most ``shape_max_age_s`` (0.5 s) old, else its
+own clock's; never backwards, and catching up at most ``task_time_max_rate``
+(1.5) times real time, so the reference never jumps. It publishes the state
 stamped with the current time. With ``wait_for_recorder_topics`` set (a run through Robotino
 bridges, where no plant holds the start) the first tick waits until the
 recorder records every listed topic (:mod:`ros.recorder_gate`).
@@ -41,15 +43,15 @@ not step-for-step deterministic.
 """
 from __future__ import annotations
 
-import math
 import time
 
-import numpy as np
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
+from ..core.enums import Mode
 from ..core.formation import PHASE_DEPLOYMENT, PHASE_DONE
-from ..core.quadrotor import leader_from_config
+from ..core.leader import build_leader, remark_6_2_feedback, world_error
+from ..core.task_clock import track_task_time
 from ..ros import recorder_gate, topics
 from ..ros.checks import shape_problem
 from ..ros.convert import StepClock, leader_msg, stamp_ns, time_msg
@@ -67,30 +69,32 @@ class QuadrotorLeaderNode(GraphNode):
         self.declare_parameter("remark_6_2", False)
         self.declare_parameter("resend_s", 0.25)
         self.declare_parameter("shape_max_age_s", 0.5)
+        self.declare_parameter("task_time_max_rate", 1.5)
         self.shape_max_age = float(self.get_parameter("shape_max_age_s").value)
+        self.task_time_max_rate = float(self.get_parameter("task_time_max_rate").value)
+        self.t_task = None              # realtime: the Task-2 time tracked at the last tick (core.task_clock)
         self.frame = str(self.get_parameter("frame_id").value)
         self.resend_ns = int(float(self.get_parameter("resend_s").value) * 1e9)
         self.sent_k = -1                # step of the last published state, and when (steady ns)
         self.sent_at = 0
         sc = self.sc
         self.clock = StepClock(sc.dt)
-        self.leader = leader_from_config(sc.leader, sc.dt)
+        self.leader = build_leader(sc.leader, sc.dt)
         self.k = 0                      # step of self.leader.state
         self.stepped = False            # has this process advanced the leader yet (restart detection)
         self.pub = self.create_publisher(LeaderStateMsg, topics.LEADER_STATE, RECORDED_QOS)
         self.inputs = StepInputs(self, self.clock, [
-            Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, required=self.mode == "lockstep",
+            Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, required=self.mode == Mode.LOCKSTEP,
                   trigger=True, check=shape_problem, reaction="not advancing on it"),
         ], self.step, timer=True, observe=self.observe)
         self.create_subscription(ClockMsg, topics.CLOCK, self.on_clock, CLOCK_QOS)
-        enabled = bool((sc.leader.get("remark_6_2") or {}).get("enabled", False))
-        self.feedback_on = bool(self.get_parameter("remark_6_2").value) or enabled
+        self.feedback_on = bool(self.get_parameter("remark_6_2").value) or sc.leader.remark_6_2.enabled
         self.errors: dict[str, tuple[float, float]] = {}
         if self.feedback_on:
             for n in sc.robot_names:
                 self.create_subscription(TrackingState, topics.robot_topic(n, topics.TRACKING),
                                          self.on_tracking, CONTROL_QOS)
-        self.gate = recorder_gate.declare(self) if self.mode == "realtime" else None
+        self.gate = recorder_gate.declare(self) if self.mode == Mode.REALTIME else None
 
     def state_msg(self) -> LeaderStateMsg:
         return leader_msg(self.clock.stamp(self.k), self.frame, self.leader.state)
@@ -100,17 +104,13 @@ class QuadrotorLeaderNode(GraphNode):
         self.sent_k, self.sent_at = self.k, time.monotonic_ns()
 
     def feedback(self):
-        if not self.feedback_on or not self.errors:
-            return None
-        xi = np.sum([[ex * abs(ex), ey * abs(ey)] for ex, ey in self.errors.values()], axis=0)
-        return float(xi[0]), float(xi[1])
+        return remark_6_2_feedback(self.errors.values()) if self.feedback_on else None
 
     def on_tracking(self, msg: TrackingState) -> None:
-        c, s = math.cos(msg.pose.theta), math.sin(msg.pose.theta)
-        self.errors[msg.robot_name] = (c * msg.e_x - s * msg.e_y, s * msg.e_x + c * msg.e_y)
+        self.errors[msg.robot_name] = world_error(msg.e_x, msg.e_y, msg.pose.theta)
 
     def on_clock(self, msg: ClockMsg) -> None:
-        if self.mode == "lockstep" and self.clock.step_of(msg.clock) == self.k and \
+        if self.mode == Mode.LOCKSTEP and self.clock.step_of(msg.clock) == self.k and \
                 (self.sent_k != self.k or time.monotonic_ns() - self.sent_at >= self.resend_ns):
             self.publish_state()
 
@@ -139,9 +139,11 @@ class QuadrotorLeaderNode(GraphNode):
             else:
                 self._resume(shape, "first shape")
                 age = (view.stamp_ns - stamp_ns(shape.header.stamp)) * 1e-9
-                # a shape older than shape_max_age_s is not extrapolated: after a pause the first tick can
-                # come before the shapes queued meanwhile (2.6 s old: a 13 m jump of the reference for a tick)
-                t_task = max(0.0, shape.task_time + (age if age <= self.shape_max_age else 0.0) + dt)
+                # continuous, monotone, at most task_time_max_rate x real time (core.task_clock: a stale
+                # shape's time froze the reference for 2.5 s after a pause, then it jumped 12.6 m)
+                t_task = track_task_time(self.t_task, shape.task_time, age, dt, self.shape_max_age,
+                                         self.task_time_max_rate)
+                self.t_task = t_task
             self.stepped = True
             state = self.leader.step(t_task, self.feedback())
             self.k += 1

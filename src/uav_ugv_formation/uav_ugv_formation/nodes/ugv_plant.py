@@ -28,6 +28,14 @@ velocity set-point for the servo (Case 1). Torques are saturated to
 ``robots.limits.tau_max`` (the motors' limit; Case 1: the servo's torques
 too, and its set-points to v_max, w_max).
 
+Latency (realtime): at every tick the plant counts how many steps old each
+applied command is (its stamp is that of the odometry it was computed from),
+publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
+next odometry (the controllers predict the pose forward by it), and writes
+p50/p95/max per robot as ``actuation_latency_s`` to its stats file;
+``run_scenario`` prints them. Without that prediction the Case-2 loop of
+Sec. 7.1 diverges beyond about 0.1 s of it (``bench/latency.py``).
+
 Divergence: if a robot's state becomes non-finite or leaves the range any
 odometry is accepted in (|x|, |y| < 1e6 m, |v|, |w| < 100), the plant logs
 one line per robot naming it, publishes nothing more and exits 6
@@ -82,6 +90,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -89,15 +98,17 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Bool, String, UInt8
+from std_msgs.msg import Bool, Float64, String, UInt8
 from rosgraph_msgs.msg import Clock as ClockMsg
 from uav_ugv_msgs.msg import WheelTorques
 
-from ..core.command_gate import LATE_DUPLICATE, CommandGate
+from ..core.enums import Mode
+from ..core.command_gate import LATE_DUPLICATE, CommandGate, latency_summary
 from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE
 from ..core.limits import MAX_SPEED, saturate_command, saturate_torques
-from ..core.sim import friction_models, make_plant, velocity_loops
+from ..core.sim import make_plant, velocity_loops
+from ..core.ugv import friction_models
 from ..core.status import ExitStatus
 from ..ros import topics
 from ..ros.checks import MAX_ABS_POSITION
@@ -150,10 +161,14 @@ class UgvPlant(GraphNode):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= float(v) < 3600.0:
                 raise ScenarioError(p, f"parameter '{p}' must be a number of seconds in [0, 3600), got {v!r}")
             ages[p] = int(float(v) * 1e9)
-        self.gate = CommandGate(len(self.names), self.clock.dt_ns, self.mode == "lockstep",
+        self.gate = CommandGate(len(self.names), self.clock.dt_ns, self.mode == Mode.LOCKSTEP,
                                 ages["command_max_age_s"], ages["command_max_future_s"])
         self.stale_robots: set[int] = set()                  # robots currently held at zero (no fresh command)
         self.diverged: list[str] = []
+        self.latency_steps: list[Counter] = [Counter() for _ in self.names]   # realtime: command age in steps
+        self.latency_pubs = ([self.create_publisher(Float64, topics.robot_topic(n, topics.ACTUATION_LATENCY),
+                                                    CONTROL_QOS, recorded=False) for n in self.names]
+                             if self.mode == "realtime" else [])
         self.received: dict[int, set[int]] = {}             # step -> robots whose command arrived
         for j, n in enumerate(self.names):
             if sc.case == 2:
@@ -287,7 +302,7 @@ class UgvPlant(GraphNode):
         self.started = True
         self.wall0 = time.monotonic()
         self.step_started = time.monotonic()
-        if self.mode == "lockstep":
+        if self.mode == Mode.LOCKSTEP:
             self.create_timer(0.05, self.on_watchdog, clock=self.wall)
         else:
             self.create_timer(self.sc.dt, self.on_realtime_tick, clock=self.wall)
@@ -317,7 +332,7 @@ class UgvPlant(GraphNode):
                 self.throttled(f"{j}:{reason}", f"{topic}: {reason} command refused (stamp {stamp * 1e-9:.3f} s, "
                                                 f"plant at {now * 1e-9:.3f} s, value {value.tolist()})")
             return
-        if self.mode == "realtime":
+        if self.mode == Mode.REALTIME:
             return
         self.received.setdefault(self.k, set()).add(j)
         if self.step_complete(self.k):
@@ -334,7 +349,7 @@ class UgvPlant(GraphNode):
         self.estopped.add(j)
         self.plant.state[j, 3:5] = 0.0
         self.get_logger().warning(f"estop: {self.names[j]} braked to zero velocity at step {self.k} (latched)")
-        if self.started and not self.done and self.mode == "lockstep":
+        if self.started and not self.done and self.mode == Mode.LOCKSTEP:
             if self.step_complete(self.k):
                 self.advance()
             else:
@@ -365,7 +380,10 @@ class UgvPlant(GraphNode):
 
     def extra_stats(self) -> dict:
         refused = {f"{self.names[j]}: {r}": n for (j, r), n in sorted(self.gate.refused.items())}
-        return {"rejected_commands": refused, **({"diverged": self.diverged} if self.diverged else {})}
+        latency = ({"actuation_latency_s": {n: latency_summary(c, self.sc.dt) for n, c in zip(self.names,
+                                                                                        self.latency_steps)}}
+                   if self.mode == "realtime" else {})
+        return {"rejected_commands": refused, **latency, **({"diverged": self.diverged} if self.diverged else {})}
 
     def on_phase(self, msg: UInt8) -> None:
         self.phase = int(msg.data)
@@ -444,6 +462,11 @@ class UgvPlant(GraphNode):
 
     def on_realtime_tick(self) -> None:
         if not self.done:
+            now = self.clock.ns(self.k)
+            for j in np.flatnonzero(self.gate.fresh(now)):      # how old each applied command is (its odometry)
+                steps = int(round((now - int(self.gate.stamp[j])) / self.clock.dt_ns))
+                self.latency_steps[j][steps] += 1
+                self.latency_pubs[j].publish(Float64(data=steps * self.sc.dt))   # before the next odometry
             self.step_plant()
             self.k += 1
             if self.check_state():

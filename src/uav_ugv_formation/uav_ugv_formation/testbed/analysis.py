@@ -191,7 +191,7 @@ def realtime_factor(robot_bag: Path, robot: str, dt: float) -> Optional[float]:
 
 def published(host_dir: Path) -> dict[str, int]:
     """Messages published per topic by a host's nodes (their stats files; the supervisor's own count)."""
-    from ..cli.run_scenario import published_counts
+    from ..supervisor.results import published_counts
 
     return published_counts(host_dir / "stats")
 
