@@ -177,6 +177,10 @@ def test_ctrl_c_stops_every_process(tmp_path):
         assert wait_for(lambda: any("processes; logs in" in l for l in lines), 120), "".join(lines)
         assert wait_for(mid_run, 240), "".join(lines)
         assert len(processes_matching(str(tmp_path / "run"))) >= 10      # recorder and 9 graph processes
+        # SIGUSR1: the supervisor's stacks (faulthandler, supervisor.run.run_plan), the run going on
+        proc.send_signal(signal.SIGUSR1)
+        assert wait_for(lambda: any("in loop" in l for l in list(lines)), 60), "".join(lines)[-3000:]
+        assert proc.poll() is None
         proc.send_signal(signal.SIGINT)
         proc.wait(120)
     finally:

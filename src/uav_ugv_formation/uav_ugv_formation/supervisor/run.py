@@ -1,6 +1,7 @@
 """The supervised run of cli/run_scenario.py: start, watch, estop, stop in order; its outcome and exit status."""
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import resource
@@ -373,7 +374,12 @@ def run_dir(prog: str, given: Optional[Path], default: Path, record: bool) -> Op
 
 
 def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
-    """Start, watch, stop and judge ``plan`` (also each host's part: ``cli/run_host.py``); the exit status."""
+    """Start, watch, stop and judge ``plan`` (also each host's part: ``cli/run_host.py``); the exit status.
+
+    ``kill -USR1`` the supervisor's pid: every thread's Python stack on its stderr (faulthandler), the run going
+    on; for a supervisor that does not exit (the test bed sends it before stopping a host still running).
+    """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     sup = Supervisor(opts, sc, out, plan)
 
     def on_signal(signum, _frame):

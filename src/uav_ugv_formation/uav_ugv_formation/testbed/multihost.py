@@ -124,8 +124,19 @@ class MultiHostRun:
         return {h: p.popen.poll() for h, p in self.procs.items()}
 
     def stop(self) -> None:
-        """SIGINT to every host's supervisor still running; after 60 s SIGKILL everything in the bed's namespaces."""
+        """SIGINT to every host's supervisor still running; after 60 s SIGKILL everything in the bed's namespaces.
+
+        A supervisor still running here gets SIGUSR1 first: its threads' stacks go to its run_host.log
+        (faulthandler, :func:`supervisor.run.run_plan`), a record of where a host that never exited hung.
+        """
         live = [p for p in self.procs.values() if p.popen.poll() is None]
+        for p in live:
+            try:
+                os.kill(p.popen.pid, signal.SIGUSR1)
+            except ProcessLookupError:
+                pass
+        if live:
+            time.sleep(1.0)       # the dump is written by the signal handler: give it a moment before SIGINT
         for p in live:
             try:
                 os.killpg(p.popen.pid, signal.SIGINT)
