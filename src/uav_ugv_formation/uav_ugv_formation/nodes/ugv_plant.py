@@ -231,7 +231,7 @@ class UgvPlant(GraphNode):
         kind = str(self.get_parameter("stamps").value)
         if kind not in ("sim", "wall"):
             raise ScenarioError("stamps", f"parameter 'stamps' must be 'sim' or 'wall', got {kind!r}")
-        if kind == "wall" and self.mode != "realtime":
+        if kind == "wall" and self.mode != Mode.REALTIME:
             raise ScenarioError("stamps", "parameter 'stamps' = 'wall' needs mode 'realtime' (lockstep steps are k*dt)")
         return kind == "wall"
 

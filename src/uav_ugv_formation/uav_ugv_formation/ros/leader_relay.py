@@ -33,6 +33,7 @@ from typing import Any, Optional
 
 from uav_ugv_msgs.msg import LeaderState as LeaderStateMsg
 
+from ..core.enums import Mode
 from ..core.errors import ScenarioError
 from ..core.leader_relay import FUTURE, OLDER, UNUSABLE, judge_sample
 from . import topics
@@ -53,7 +54,7 @@ class RelayInput:
 
     def __init__(self, node: Any, robot: str, inputs: Any, name: str) -> None:
         access = node.sc.network
-        if node.mode != "realtime":
+        if node.mode != Mode.REALTIME:
             raise ScenarioError("network.leader_access", "partial access to the leader runs in realtime only "
                                                          "(a lockstep step would wait for /leader/state)")
         self.node, self.robot, self.inputs, self.name = node, robot, inputs, name
