@@ -391,6 +391,16 @@ def _own_record_complete(f: dict, robots=NAMES) -> None:
             assert c["recorded_local"] == c["published"], (topic, c)
 
 
+def _latency_on_the_host_clock(f: dict) -> None:
+    """Each robot host's plant measured its loop latency on the wall clock its stamps are on (it compared wall
+    stamps with k*dt once: -1.8e9 s, clamped to 0 by the controllers, which then never predicted), within the
+    commands' age limit (0.5 s), and its controller predicted by no more than the plant published."""
+    for r in NAMES:
+        plant, ctrl = f["latency"][r]["plant"], f["latency"][r]["controller"]
+        assert plant["ticks"] > 0 and 0.0 <= plant["p50_s"] <= plant["p95_s"] <= plant["max_s"] <= 0.5, (r, plant)
+        assert ctrl["steps"] > 0 and 0.0 <= ctrl["mean"] <= ctrl["max"] <= plant["max_s"] + 1e-9, (r, ctrl, plant)
+
+
 REALTIME_MIN = 0.8     # below it the host could not tick its plant every dt: the robot lags the wall clock
 
 
@@ -445,6 +455,7 @@ def test_links_down_robots_predict_then_hold_zero_then_take_the_leader_up_again(
             if r != fault["host"]:       # the others never lost the leader
                 assert x["commands"]["max_age_s"] < 0.5 and x["commands"]["held"] == 0, (r, x["commands"])
     _own_record_complete(f)
+    _latency_on_the_host_clock(f)
     lost = {t: c["lost_at_ground"] for t, c in f["counts"].items()}
     # cuts under the 4 s lease are repaired from the writers' 1000-step history; ugv3's 5 s cut outlived it (the
     # ground dropped ugv3's participant and its unacknowledged samples): lost for good, ~250 beyond the others'
@@ -503,6 +514,7 @@ def test_partial_access_ugv1_cut_others_predict_then_hold(campaign):
     counts = f["counts"]
     assert counts["/ugv2/leader_relay"]["published"] > 0 and counts["/ugv1/leader_relay"]["published"] > 0
     _own_record_complete(f)
+    _latency_on_the_host_clock(f)
 
 
 def test_partial_access_formation_recovers(campaign):

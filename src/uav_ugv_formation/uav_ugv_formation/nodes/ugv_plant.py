@@ -29,8 +29,9 @@ velocity set-point for the servo (Case 1). Torques are saturated to
 too, and its set-points to v_max, w_max).
 
 Latency (realtime): at every tick the plant counts how many steps old each
-applied command is (its stamp is that of the odometry it was computed from),
-publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
+applied command is (its stamp is that of the odometry it was computed from: the
+steps are the odometries published since that one, on the stamps' own clock, k·dt
+or the wall clock of a robot host), publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
 next odometry (the controllers predict the pose forward by it), and writes
 p50/p95/max per robot as ``actuation_latency_s`` to its stats file;
 ``run_scenario`` prints them. Without that prediction the Case-2 loop of
@@ -187,6 +188,7 @@ class UgvPlant(GraphNode):
         self.wall0 = time.monotonic()
         self.step_started = time.monotonic()
         self.last_sent = 0.0
+        self.odom_stamp_ns = 0               # the stamp of the odometry last published (the state being stepped)
         self.late_logged = False
         self.next_progress = 0.0
         self.phase = 1
@@ -311,6 +313,7 @@ class UgvPlant(GraphNode):
     # ------------------------------------------------------------------ I/O
     def publish_step(self) -> None:
         stamp = self.step_stamp()
+        self.odom_stamp_ns = stamp_ns(stamp)
         for j, (n, pub) in enumerate(zip(self.names, self.odom_pubs)):   # odometry first: it starts the loop
             pub.publish(odometry(stamp, n, self.plant.state[j], self.sc.ugv.d))
         if self.clock_pub is not None:
@@ -462,9 +465,11 @@ class UgvPlant(GraphNode):
 
     def on_realtime_tick(self) -> None:
         if not self.done:
-            now = self.clock.ns(self.k)
-            for j in np.flatnonzero(self.gate.fresh(now)):      # how old each applied command is (its odometry)
-                steps = int(round((now - int(self.gate.stamp[j])) / self.clock.dt_ns))
+            # how old each applied command is: odometries published since the one it was computed from (the
+            # state about to be stepped is the last one published). Stamps: k*dt or the wall clock (robot hosts),
+            # the gate judges freshness on the same clock (now_ns); wall stamps against k*dt gave -1.8e9 s here
+            for j in np.flatnonzero(self.gate.fresh(self.now_ns())):
+                steps = max(0, int(round((self.odom_stamp_ns - int(self.gate.stamp[j])) / self.clock.dt_ns)))
                 self.latency_steps[j][steps] += 1
                 self.latency_pubs[j].publish(Float64(data=steps * self.sc.dt))   # before the next odometry
             self.step_plant()

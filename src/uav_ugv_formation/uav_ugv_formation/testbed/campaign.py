@@ -39,7 +39,9 @@ messages stamped in the window that the robot's own bag holds and the ground's d
 error's maximum over the 2 s before ``SETTLED_AT`` (``settled_2s_max_m``: the end of
 Task 2, or for ``links`` the start of the 256 kbit/s limit); per host: exit status, reasons, the processes (pids unchanged: nobody
 restarted but the killed host); the message counts (published per host, recorded on
-the ground, recorded on the robot's own computer); the ground's summary (Table 2).
+the ground, recorded on the robot's own computer); the ground's summary (Table 2); per
+robot host the loop's latency (``latency``: what its plant measured, what its controller
+predicted its pose by: :func:`_latency`).
 """
 from __future__ import annotations
 
@@ -210,11 +212,27 @@ def _figures(kind: str, root: Path, sc: Any, run: MultiHostRun, faults: list[dic
                                 "settled_2s_max_m": float(settled.max()) if settled.size else None}
     out["realtime_factor"] = {r: analysis.realtime_factor(d / "bag", r, sc.dt) for r in sc.robot_names
                               for d in robot_dirs[r][-1:]}
+    out["latency"] = {r: _latency(robot_dirs[r][-1] / "stats", r) for r in sc.robot_names}
     out["load"] = _load()
     if kind != "ground_killed":       # the killed ground station's bag was never closed, its nodes wrote no stats
         out["counts"] = analysis.message_counts(ground, [robot_dirs[r] for r in sc.robot_names], sc.robot_names)
     (root / "figures.json").write_text(json.dumps(out, indent=2, default=str))
     return out
+
+
+def _latency(stats: Path, robot: str) -> dict[str, Any]:
+    """The robot host's loop latency: its plant's measured odometry-to-torque latency (``actuation_latency_s``:
+    p50/p95/max [s], ticks) and the horizon its controller predicted its pose by (``latency_compensation_s``:
+    mean/max [s], steps); None where the node wrote no stats (a killed host)."""
+    def read(name: str, key: str) -> Optional[dict]:
+        f = stats / f"{robot}__{name}.json"
+        try:
+            j = json.loads(f.read_text()).get(key)
+        except (OSError, ValueError):
+            return None
+        return j.get(robot) if key == "actuation_latency_s" and isinstance(j, dict) else j
+    return {"plant": read("ugv_plant", "actuation_latency_s"),
+            "controller": read("formation_controller", "latency_compensation_s")}
 
 
 def _commands_after(bag: Path, robot: str, t_down: float) -> dict[str, Any]:
