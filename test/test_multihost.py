@@ -86,6 +86,31 @@ def test_host_plans_split_the_graph(tmp_path):
     assert set(robot_topics(sc, "ugv2")) == {"/leader/state", "/formation/phase", "/ugv2/odom", "/ugv2/cmd_vel",
                                              "/ugv2/tracking", "/ugv2/wheel_torques", "/ugv2/estop"}
     assert u.dupe_persist_s > 4.0        # beyond the discovery lease of config/fastdds_net.xml
+    assert all(p.rt_priority == 0 for p in [*g.procs, *u.procs])
+    n = make_host_plan(_opts("ugv2", argv=["--control-rt-priority", "10"]), sc, tmp_path / "n")
+    assert [(p.role, p.rt_priority) for p in n.procs] == [("recorder", 0), ("graph", 10)]
+    ng = make_host_plan(_opts("ground", argv=["--control-rt-priority", "3"]), sc, tmp_path / "ng")
+    assert [(p.role, p.rt_priority) for p in ng.procs] == [("recorder", 0), ("graph", 3)]
+
+
+def test_a_process_starts_under_its_realtime_priority(tmp_path):
+    """Proc.rt_priority: the started process (and what it execs) runs under SCHED_FIFO at that priority; 0
+    leaves the normal policy. Needs the right to (root here, else skipped)."""
+    import os
+    import sys
+
+    from uav_ugv_formation.cli.run_host import _may_use_rt_priority
+    from uav_ugv_formation.supervisor.procs import Proc
+
+    if not _may_use_rt_priority(7):
+        pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+    probe = "import os; print(os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority)"
+    for prio, expect in ((7, "True 7"), (0, "False 0")):
+        log = tmp_path / f"probe{prio}.log"
+        p = Proc("probe", ["bash", "-c", f"exec {sys.executable} -c '{probe}'"], log, (), rt_priority=prio)
+        p.start(dict(os.environ))
+        assert p.popen.wait(60) == 0
+        assert log.read_text().strip() == expect, log.read_text()
 
 
 def test_network_environment_of_a_host():
@@ -117,6 +142,8 @@ def test_network_environment_of_a_host():
     (["ugv1", str(CASE2), "--discovery", "server"], "--discovery"),
     (["ugv1", str(CASE2), "--domain-id", "300"], "--domain-id"),
     (["ugv1", "/nonexistent.yaml"], "CONFIG"),
+    (["ugv1", str(CASE2), "--control-rt-priority", "100"], "--control-rt-priority"),
+    (["ugv1", str(CASE2), "--control-rt-priority", "fast"], "--control-rt-priority"),
 ])
 def test_run_host_refuses_bad_input_in_one_line(args, names, tmp_path):
     proc = subprocess.run([str(SCRIPTS / "run_host.sh"), *args, "--out", str(tmp_path / "o")],
@@ -135,6 +162,36 @@ def test_plant_refuses_bad_host_parameters():
         proc = subprocess.run([str(SCRIPTS / "run_ugv_plant.sh"), "--scenario", str(CASE2), "-p", param],
                               capture_output=True, text=True, timeout=120)
         assert proc.returncode == 2 and named in proc.stderr, (param, proc.stderr)
+
+
+def test_a_supervisor_whose_ros_teardown_hangs_exits_with_its_verdict(tmp_path):
+    """close_bounded: the verdict is written first; a teardown that never returns (here: a close() that blocks
+    for ever) ends the process with that verdict's status, one line naming it, the stacks, and run.json saying
+    so. A close() that returns leaves the verdict file as it was."""
+    import os
+    import sys
+
+    code = (
+        "import json, sys, threading\n"
+        "from pathlib import Path\n"
+        "from uav_ugv_formation.supervisor.run import close_bounded\n"
+        "class Sup:\n"
+        "    def __init__(self, hang): self.hang = hang\n"
+        "    def close(self):\n"
+        "        if self.hang: threading.Event().wait()\n"
+        "v = Path(sys.argv[1]); v.write_text(json.dumps({'status': 4}))\n"
+        "close_bounded(Sup(sys.argv[2] == 'hang'), 4, v, limit_s=0.5)\n"
+        "print('closed'); sys.exit(0)\n")
+    env = dict(os.environ)
+    hung = subprocess.run([sys.executable, "-c", code, str(tmp_path / "hung.json"), "hang"], capture_output=True,
+                          text=True, timeout=120, env=env)
+    assert hung.returncode == 4 and "closed" not in hung.stdout, (hung.stdout, hung.stderr)
+    assert "did not shut down within 0.5 s" in hung.stderr and "Thread 0x" in hung.stderr, hung.stderr
+    assert "did not shut down" in json.loads((tmp_path / "hung.json").read_text())["teardown"]
+    ok = subprocess.run([sys.executable, "-c", code, str(tmp_path / "ok.json"), "fine"], capture_output=True,
+                        text=True, timeout=120, env=env)
+    assert ok.returncode == 0 and "closed" in ok.stdout, ok.stderr
+    assert json.loads((tmp_path / "ok.json").read_text()) == {"status": 4}
 
 
 # ----------------------------------------------------------------------------- a robot host's end without phase DONE

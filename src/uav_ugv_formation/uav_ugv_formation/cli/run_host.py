@@ -4,7 +4,7 @@
                         [--discovery multicast|HOST:PORT] [--serve-discovery IP:PORT] [--domain-id N]
                         [--fastdds-profile FILE] [--resume STATE_JSON] [--join-s S] [--ground-lost-s S]
                         [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
-                        [--allow-publisher NODE ...]
+                        [--allow-publisher NODE ...] [--control-rt-priority N]
 
 HOST is ``ground`` (leader, shape broadcaster, the run's recorder) or one of the
 scenario's ``robots.names`` (that robot's plant or, on a real robot, its bridge,
@@ -52,6 +52,13 @@ null (a fault or a signal stopped the run).
 
 ``--silence-s`` is 12 s here (6 s in ``run_scenario.sh``): a robot computer's
 process that saw the end leaves in up to 6 s over a starved link.
+``--control-rt-priority N`` (0: off, the default; 1..99): this host's graph processes (a robot
+computer's plant or bridge, controller and torque loop, with their DDS threads; the ground station's
+leader and broadcaster) run under SCHED_FIFO at priority N, so that on a loaded computer the control
+loop is not queued behind the recorder, the supervisor and anything else (needs root, CAP_SYS_NICE or
+an RLIMIT_RTPRIO of N: refused otherwise). The test bed gives 10: at load 9-13 on its 2 cores the
+plants at normal priority missed 13-19 % of their 20 ms ticks (a nice value does not help: -5 missed as
+many; docs/multihost.md). The kernel's RT throttling (95 % of each second) bounds a runaway.
 ``--allow-publisher NODE`` (repeatable): as ``run_scenario.sh``'s, the
 publishers of that fully qualified node (a fault injector) are no duplicate.
 
@@ -101,6 +108,17 @@ class HostOptions(Options):
     resume: Optional[Path] = None
     join_s: float = 60.0
     ground_lost_s: float = LOST_S
+    control_rt_priority: int = 0
+
+
+def _rt_priority(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or not 0 <= n <= 99:
+        raise argparse.ArgumentTypeError(f"--control-rt-priority takes an integer 0..99 (0: off), got {text!r}")
+    return n
 
 
 def _endpoint(opt: str):
@@ -135,6 +153,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     ap.add_argument("--fastdds-profile", default="")
     ap.add_argument("--resume", default="")
     ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
+    ap.add_argument("--control-rt-priority", type=_rt_priority, default=0)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", SILENCE_S), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0), ("--join-s", 60.0), ("--ground-lost-s", LOST_S)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -156,6 +175,9 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
         raise UsageError(f"--resume: no such state file {a.resume!r}")
     if a.fastdds_profile and not Path(a.fastdds_profile).is_file():
         raise UsageError(f"--fastdds-profile: no such file {a.fastdds_profile!r}")
+    if a.control_rt_priority and not _may_use_rt_priority(a.control_rt_priority):
+        raise UsageError(f"--control-rt-priority {a.control_rt_priority}: SCHED_FIFO needs root, CAP_SYS_NICE or "
+                         f"an RLIMIT_RTPRIO of at least {a.control_rt_priority}")
     return HostOptions(config=config.resolve(), case=int(a.case) if a.case else None,
                        out=Path(a.out) if a.out else None, mode=Mode.REALTIME, compose=a.compose,
                        record=not a.no_record, quiet=a.quiet, stall_s=a.stall_s, silence_s=a.silence_s,
@@ -163,8 +185,22 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
                        discovery=a.discovery, serve_discovery=a.serve_discovery or "", domain_id=a.domain_id,
                        fastdds_profile=str(Path(a.fastdds_profile).resolve()) if a.fastdds_profile else "",
                        resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s,
-                       ground_lost_s=a.ground_lost_s,
+                       ground_lost_s=a.ground_lost_s, control_rt_priority=a.control_rt_priority,
                        allow_publishers=tuple(a.allow_publisher), viz="none")     # no 3-D view across hosts
+
+
+def _may_use_rt_priority(n: int) -> bool:
+    """Whether this process may run children under SCHED_FIFO at priority ``n``: root, CAP_SYS_NICE (bit 23 of
+    its effective capabilities, /proc/self/status) or RLIMIT_RTPRIO >= n."""
+    import resource
+
+    if os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= n:
+        return True
+    try:
+        eff = next(ln for ln in Path("/proc/self/status").read_text().splitlines() if ln.startswith("CapEff:"))
+        return bool(int(eff.split()[1], 16) >> 23 & 1)
+    except (OSError, StopIteration, ValueError):
+        return False
 
 
 def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[str]]:

@@ -28,6 +28,9 @@ Hosts (docs/multihost.md):
   was down. Watched: ``/R/cmd_vel`` (the host's clock), ``/R/odom``,
   ``/R/wheel_torques``.
 
+``--control-rt-priority N``: every host's graph processes (not its recorder, discovery server or
+supervisor) run under SCHED_FIFO at priority N: the control loop first on a loaded computer.
+
 A robot host whose phase DONE never came ends when the ground station has left
 after Task 2 (exit 0), or stops with 4 when it left mid-run and stayed away for
 ``--ground-lost-s`` (:mod:`supervisor.ground`).
@@ -143,6 +146,7 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
         writers = {topics.LEADER_STATE: "/quadrotor_leader", topics.FORMATION_SHAPE: "/efd_shape_broadcaster",
                    topics.FORMATION_PHASE: "/efd_shape_broadcaster"}
         own = {"/recorder", "/quadrotor_leader", "/efd_shape_broadcaster"}
+        _realtime(procs, opts.control_rt_priority)
         return Plan(procs, watched, writers, summary, out / "bag" if opts.record else None, host=GROUND,
                     estop_robots=tuple(sc.robot_names), own_nodes=frozenset(own), dupe_persist_s=DUPE_PERSIST_S)
 
@@ -183,10 +187,18 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
     # the end of the run when phase DONE never comes (supervisor/ground.py); a resumed host's Task 2 counts
     # from the switch its dead run heard (its DIR/ground.json, beside the state it resumes from)
     tvf = ground.load(opts.resume.parent / "ground.json") if opts.resume is not None else None
+    _realtime(procs, opts.control_rt_priority)
     watch = ground.GroundWatch(task2_s=float(sc.tvf_duration_s), lost_s=opts.ground_lost_s, tvf_unix_s=tvf)
     return Plan(procs, watched, writers, None, out / "bag" if opts.record else None, host=r, estop_robots=(r,),
                 own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S, end_on_clean_exit=True,
                 ground=watch, ground_file=out / "ground.json")
+
+
+def _realtime(procs: list[Proc], priority: int) -> None:
+    """``--control-rt-priority``: the graph's processes (the control loop, the leader) under SCHED_FIFO."""
+    for p in procs:
+        if p.role == "graph":
+            p.rt_priority = priority
 
 
 def _discovery_server(scripts: Path, host: str, port: str) -> list[str]:

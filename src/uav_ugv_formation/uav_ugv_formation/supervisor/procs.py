@@ -49,7 +49,8 @@ class Proc:
     while it stops). Once reaped: ``returncode``, and ``cpu_s``
     (user + system CPU of the process and the children it waited for) over
     ``wall_s`` (start to exit), and ``max_rss_kib`` (the largest resident set of
-    those, KiB: ``ru_maxrss``).
+    those, KiB: ``ru_maxrss``). ``rt_priority``: the process starts under SCHED_FIFO at that
+    priority (``run_host.sh --control-rt-priority``; 0: the normal policy, inherited).
     """
 
     label: str
@@ -63,6 +64,7 @@ class Proc:
     started_wall: Optional[float] = None
     cpu_s: Optional[float] = None
     max_rss_kib: Optional[int] = None      # peak resident memory of the process and its waited-for children
+    rt_priority: int = 0
 
     @property
     def wall_s(self) -> Optional[float]:
@@ -79,8 +81,13 @@ class Proc:
         self.log.parent.mkdir(parents=True, exist_ok=True)
         with open(self.log, "ab") as log:
             self.popen = subprocess.Popen(self.argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                          env=env, start_new_session=True)
+                                          env=env, start_new_session=True,
+                                          preexec_fn=self._realtime if self.rt_priority else None)
         self.started_wall = time.monotonic()
+
+    def _realtime(self) -> None:
+        """In the child before exec: SCHED_FIFO at ``rt_priority`` (its threads and children inherit it)."""
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
 
     def poll(self) -> Optional[int]:
         """The started process's exit status (None while it runs); the group may outlive it."""

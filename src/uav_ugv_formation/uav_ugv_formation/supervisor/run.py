@@ -7,6 +7,7 @@ import os
 import resource
 import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +30,7 @@ ZERO_WAIT_S = 2.0            # ... and for zero-velocity odometry of every robot
 ZERO_WAIT_ROBOTS_S = 5.0     # ... on Robotinos (from 0.68 m/s: the robot's 500 ms motor timeout, or its 1.7 s ramp)
 DUPES_EVERY_S = 0.5
 GROUND_EVERY_S = 0.2      # a robot host looks for the ground station's writers (supervisor/ground.py)
+CLOSE_S = 10.0            # the supervisor's own ROS node torn down within this, else it exits without (close_bounded)
 
 
 # ----------------------------------------------------------------------------- the run
@@ -378,6 +380,8 @@ def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
 
     ``kill -USR1`` the supervisor's pid: every thread's Python stack on its stderr (faulthandler), the run going
     on; for a supervisor that does not exit (the test bed sends it before stopping a host still running).
+    The verdict (``run.json``, the exit status) is made before the supervisor's own ROS node is torn down, and
+    that teardown is bounded (:func:`close_bounded`).
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     sup = Supervisor(opts, sc, out, plan)
@@ -398,5 +402,36 @@ def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
         stop_in_order(plan.procs, signal.SIGINT, opts.kill_after_s, opts.kill_after_s)
         sup.close()
         raise
+    status = finish(sup)
+    close_bounded(sup, status, out / "run.json")
+    return status
+
+
+def close_bounded(sup: "Supervisor", status: int, verdict: Path, limit_s: float = CLOSE_S) -> None:
+    """Tear the supervisor's ROS node down (DDS participant, rclpy context); if that has not returned within
+    ``limit_s``, one line and every thread's Python stack on stderr, ``"teardown"`` added to the verdict file, and
+    the process exits at once with ``status`` (``os._exit``: the run is judged, its processes stopped, its bag
+    closed; only the supervisor's own DDS participant was left). A robot host's supervisor once never exited
+    after stopping its robot (the ground station SIGKILLed mid-run, 1 bed run in 4): this bounds it and records
+    where it stood."""
+    done = threading.Event()
+
+    def watchdog() -> None:
+        if done.wait(limit_s):
+            return
+        line = (f"the supervisor's own ROS node did not shut down within {limit_s:g} s (DDS teardown): exiting "
+                f"with the verdict made ({status}); its threads' stacks follow")
+        print(f"[run] {line}", file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        try:
+            data = json.loads(verdict.read_text())
+            data["teardown"] = line
+            verdict.write_text(json.dumps(data, indent=2) + "\n")
+        except (OSError, ValueError):
+            pass
+        sys.stderr.flush()
+        os._exit(status)
+
+    threading.Thread(target=watchdog, name="close_bounded", daemon=True).start()
     sup.close()
-    return finish(sup)
+    done.set()

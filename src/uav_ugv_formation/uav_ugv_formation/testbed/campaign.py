@@ -1,7 +1,7 @@
 """The faults of issue #12 on Sec. 7.1 Case 2 across 1 + 3 hosts, one combined run each (tests and bench).
 
 :func:`run_campaign` builds a 4-host :class:`testbed.netns.NetBed` (ground, ugv1..ugv3),
-starts ``run_host.sh`` on each (Case 2, realtime, wall clock), waits for the ground
+starts ``run_host.sh`` on each (Case 2, realtime, wall clock, ``--control-rt-priority`` 10), waits for the ground
 station's task switch, injects the faults of ``kind`` at fixed offsets into Task 2
 (``tvf.duration_s`` trimmed in a copy of the scenario), waits for every host to exit,
 takes the bed down and returns the figures (:mod:`testbed.analysis`):
@@ -63,6 +63,7 @@ HOLD_S = 0.5          # the controllers' leader_hold_s (default)
 AFTER_S = 10.0        # the window after a fault in which the error's recovery is looked for
 TVF_S = {"clean": 8.0, "links": 32.0, "restart": 30.0, "partial": 8.0, "partial_cut": 16.0, "ground_killed": 20.0}
 GROUND_LOST_S = 3.0   # ground_killed: the robot hosts' --ground-lost-s
+CONTROL_RT_PRIORITY = 10   # every host's --control-rt-priority (SCHED_FIFO): the control loops keep their ticks
 # links: (host, offset into Task 2 [s], length [s]) of each cut, in order; then the limit and the final cut
 LINK_CUTS = (("ground", 1.0, 2.0), ("ugv1", 4.0, 0.5), ("ugv2", 5.5, 2.0), ("ugv3", 8.5, 5.0))
 LIMIT_AT_S, FINAL_CUT_BEFORE_END_S = 26.0, 2.0    # 2 s: the switch line reaches us late on a loaded host
@@ -103,7 +104,8 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
     config = make_config(source, root / "scenario.yaml", tvf_s or TVF_S[kind], partial)
     sc = load_scenario(config, deployment_field=False)
     bed = NetBed(HOSTS)
-    run = MultiHostRun(bed, config, root, domain, options=("--case", "2"))
+    run = MultiHostRun(bed, config, root, domain, options=("--case", "2", "--control-rt-priority",
+                                                                     str(CONTROL_RT_PRIORITY)))
     faults: list[dict[str, Any]] = []
     started = time.time()
     load_before = _load()
