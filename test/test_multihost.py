@@ -568,6 +568,8 @@ def test_partial_access_ugv1_cut_others_predict_then_hold(campaign):
         assert c["held"] > 0 and c["age_at_zero_s"] is not None, (r, c)
         _zero_on_the_hold_rule(f, c, r)
         assert math.isfinite(c["max_abs_v"])
+    for r, x in fault["robots"].items():    # ugv1 directly, the others through its relay: the leader back at each
+        assert x["recovery"]["leader_back_s"] is not None, (r, x["recovery"])
     counts = f["counts"]
     assert counts["/ugv2/leader_relay"]["published"] > 0 and counts["/ugv1/leader_relay"]["published"] > 0
     _own_record_complete(f)
