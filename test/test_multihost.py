@@ -374,6 +374,22 @@ def test_prediction_on_the_sec71_leader():
     assert worst[25] > 10 * worst[1]
 
 
+def test_lost_in_window_is_what_the_robot_holds_and_the_ground_does_not(monkeypatch, tmp_path):
+    """testbed.analysis.lost_in_window on closed cases: a set difference of stamps within the window, over the
+    robot host's runs; messages only the ground holds (a killed run's unwritten tail) are not lost, nor negative."""
+    from uav_ugv_formation.testbed import analysis
+
+    ns = analysis.NS
+    bags = {str(tmp_path / "ground" / "bag"): {"/ugv2/odom": np.array([1, 2, 5, 6, 7]) * ns},
+            str(tmp_path / "ugv2" / "bag"): {"/ugv2/odom": np.array([1, 2, 3, 4]) * ns},      # killed at 4: 5 unwritten
+            str(tmp_path / "ugv2_1" / "bag"): {"/ugv2/odom": np.array([6, 7, 8]) * ns}}       # restarted
+    monkeypatch.setattr(analysis, "_header_stamps", lambda bag, prefix: bags[bag])
+    dirs = [tmp_path / "ugv2", tmp_path / "ugv2_1"]
+    assert analysis.lost_in_window(tmp_path / "ground", dirs, "ugv2", 1.0, 8.0) == {"/ugv2/odom": 3}   # 3, 4, 8
+    assert analysis.lost_in_window(tmp_path / "ground", dirs, "ugv2", 4.5, 7.0) == {"/ugv2/odom": 0}   # 5: ground's only
+    assert analysis.lost_in_window(tmp_path / "ground", dirs, "ugv2", 2.5, 3.5) == {"/ugv2/odom": 1}
+
+
 # ----------------------------------------------------------------------------- the test bed
 def _bed_or_skip():
     from uav_ugv_formation.testbed.netns import can_run
@@ -465,8 +481,9 @@ def _recovered(f: dict, bound_m: float = 1.0) -> None:
     """Every robot's formation error back under ``bound_m`` over 2 s (``settled_2s_max_m``: the last of Task 2, or
     the 2 s before the 256 kbit/s limit of ``links``) after the faults. Judged only when every
     plant ran in real time: on a host too loaded to tick every dt the simulated robot runs slower than the leader
-    flies (measured: 0.6-0.7 of real time at load 17-20 on 2 cores, metres of error without any fault), and the
-    error then measures the CPU, not the network."""
+    flies (measured at normal priority: 0.6-0.8 of real time at load 9-20 on 2 cores, metres of error), and the
+    error then measures the CPU, not the network. The bed runs the control loops under SCHED_FIFO
+    (``run_host.sh --control-rt-priority``, testbed.campaign): 0.99-1.00 at load 8-16, so this is judged."""
     slow = {r: x for r, x in f["realtime_factor"].items() if x is None or x < REALTIME_MIN}
     if slow:
         pytest.skip(f"plants below {REALTIME_MIN} of real time ({slow}; load {f.get('load')}): recovery not judged")

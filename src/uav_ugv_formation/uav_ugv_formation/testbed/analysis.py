@@ -230,18 +230,18 @@ def _header_stamps(bag_dir: str, prefix: str) -> dict[str, np.ndarray]:
 
 def lost_in_window(ground: Path, robot_dirs: Sequence[Path], robot: str, t_down: float, t_up: float) -> dict[str, int]:
     """Per topic of ``robot``: the messages stamped in [t_down, t_up] (wall s) in the robot's own bags (its
-    host's runs: all it published, the tests check them complete) less those of the ground station's bag
-    stamped in the same window (whenever they arrived: a repair after the link came back counts as held)."""
+    host's runs: all it published, the tests check them complete) whose stamps the ground station's bag does
+    not hold (whenever they arrived: a repair after the link came back counts as held). A set difference, not
+    a count difference: a killed host's own bag lacks the last messages it had not written yet, which the
+    ground may hold (the restart run: 2 per topic), and those are not "lost" (nor negative)."""
     lo, hi = int(t_down * NS), int(t_up * NS)
     g = _header_stamps(str(ground / "bag"), f"/{robot}/")
-    out: dict[str, int] = {}
+    own: dict[str, list[np.ndarray]] = {}
     for d in robot_dirs:
         for topic, st in _header_stamps(str(d / "bag"), f"/{robot}/").items():
-            out[topic] = out.get(topic, 0) + int(((st >= lo) & (st <= hi)).sum())
-    for topic in out:
-        gs = g.get(topic, np.array([], dtype=np.int64))
-        out[topic] -= int(((gs >= lo) & (gs <= hi)).sum())
-    return out
+            own.setdefault(topic, []).append(st[(st >= lo) & (st <= hi)])
+    return {topic: int(np.setdiff1d(np.concatenate(parts), g.get(topic, np.array([], dtype=np.int64))).size)
+            for topic, parts in own.items()}
 
 
 __all__ = ["Mission", "commands", "formation_error", "lost_in_window", "message_counts", "outage_figures",
