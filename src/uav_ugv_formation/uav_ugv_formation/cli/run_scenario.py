@@ -106,19 +106,15 @@ signal is a node failure (4). Several causes: the most severe
 """
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from typing import Optional, Sequence
 
 from ..core import status as _status
-from ..core.errors import ScenarioError
-from ..ros.teardown import bounded_teardown
 from ..supervisor.plan import make_plan, robot_endpoints, scripts_dir
-from ..supervisor.procs import stop_in_order
 
-from ..supervisor.options import PROG, UsageError, parse_args
-from ..supervisor.run import Supervisor, finish
+from ..supervisor.options import PROG, UsageError, begin, parse_args
+from ..supervisor.run import run_dir, run_plan
 
 
 def _exit_status_table() -> str:
@@ -133,22 +129,10 @@ __doc__ = (__doc__ or "").replace("{EXIT_STATUS_TABLE}", _exit_status_table())
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__)
-        return 0 if argv else 2
-    try:
-        opts = parse_args(argv)
-    except UsageError as exc:
-        print(f"{PROG}: {exc} (see --help)", file=sys.stderr)
-        return 2
-    from ..core.scenario import load_scenario
-
-    try:
-        sc = load_scenario(opts.config, case=opts.case)
-    except ScenarioError as exc:
-        print(f"{PROG}: bad scenario {opts.config}: {exc}", file=sys.stderr)
-        return 2
+    started = begin(argv, __doc__, PROG, parse_args)
+    if isinstance(started, int):
+        return started
+    opts, sc = started
     if opts.robots != "sim":        # Robotino bridges and robots instead of the simulated plant
         try:
             opts.endpoints = robot_endpoints(opts, sc)
@@ -157,41 +141,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             return 2
     root = scripts_dir().parent
     run_name = f"{sc.name}_case{sc.case}" if opts.robots == "sim" else f"{sc.name}_{opts.robots}"
-    out = opts.out or root / "bags" / f"{run_name}_{time.strftime('%Y%m%d_%H%M%S')}"
-    out = out.resolve()
-    if opts.record and (out / "bag").exists():
-        print(f"{PROG}: --out: {out / 'bag'} exists already (choose another --out)", file=sys.stderr)
+    out = run_dir(PROG, opts.out, root / "bags" / f"{run_name}_{time.strftime('%Y%m%d_%H%M%S')}", opts.record)
+    if out is None:
         return 2
-    (out / "logs").mkdir(parents=True, exist_ok=True)
-    for stale in ("summary.json", "counts.json", "run.json", "loop.json", "emulator_stats.json"):
-        (out / stale).unlink(missing_ok=True)
-    for f in (out / "stats").glob("*.json"):
-        f.unlink()
-    plan = make_plan(opts, sc, out)
+    return run_plan(opts, sc, out, make_plan(opts, sc, out))
 
-    sup = Supervisor(opts, sc, out, plan)
 
-    def on_signal(signum, _frame):
-        if sup.signal is None:
-            sup.signal = signum
-
-    signal.signal(signal.SIGINT, on_signal)     # also: children start with the default dispositions
-    signal.signal(signal.SIGTERM, on_signal)
-    try:
-        sup.start()
-        sup.loop()
-        if sup.outcome.stopping_faults() or sup.outcome.interrupted:
-            sup.estop()
-        sup.stop()
-    except BaseException:
-        stop_in_order(plan.procs, signal.SIGINT, opts.kill_after_s, opts.kill_after_s)
-        with bounded_teardown(_status.ExitStatus.FAILURE, "run_scenario"):
-            sup.close()
-        raise
-    status = finish(sup)            # the verdict and its files first: the DDS teardown can spin (ros.teardown)
-    with bounded_teardown(status, "run_scenario"):
-        sup.close()
-    return status
+__all__ = ["main", "parse_args", "UsageError", "PROG"]     # the command line's parts, as before the split
 
 
 if __name__ == "__main__":

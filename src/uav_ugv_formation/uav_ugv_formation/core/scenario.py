@@ -27,6 +27,7 @@ from .certify import OrbitSpec, Workspace
 from .field import FieldChoice, FieldSettings, build_field
 from .ipf import IPF, fit_ipf
 from .kinematic import KinematicGains
+from .leader_relay import LeaderAccess, leader_access
 from .limits import RobotLimits
 from .schema import load
 from .sections import LeaderSpec, ScenarioFile, ShapeSection
@@ -86,6 +87,7 @@ class Scenario:
     workspace: Optional[Workspace] = None          # deployment.workspace (None: Workspace.around the starts)
     workspace_margin_m: Optional[float] = None     # deployment.workspace.margin_m
     allow_partial: bool = False                    # deployment.allow_partial
+    network: Optional[LeaderAccess] = None         # network.* (issue #12): who hears the leader; None: all
     # --- #13 (nodes): limits, error bound, footprint (core/limits.py, core/bounds.py) ---
     limits: RobotLimits = RobotLimits()
     max_error_m: float = math.inf          # tvf.max_error_m: a Task-2 error beyond it fails the run as diverged
@@ -178,7 +180,8 @@ def load_scenario(source: str | Path | Mapping[str, Any], case: Optional[int] = 
         time_limit_s=dep.time_limit_s, tvf_duration_s=spec.tvf.duration_s, tvf_gains=spec.tvf.gains, torque=tq,
         case1_servo=tq.K4 if spec.case1.servo_gain is None else spec.case1.servo_gain,
         compare_with=spec.compare_with, spec=spec, workspace=workspace, workspace_margin_m=ws_margin,
-        allow_partial=dep.allow_partial, limits=rb.limits, footprint_radius_m=rb.footprint)
+        allow_partial=dep.allow_partial, limits=rb.limits, footprint_radius_m=rb.footprint,
+        network=leader_access(spec.network.leader_access, spec.network.neighbours, rb.robot_names))
     sc = check_bounds(sc)       # dt, step count, poses, expressions over their range, the error bound
     if deployment_field:
         hover = spec.leader.hover_point

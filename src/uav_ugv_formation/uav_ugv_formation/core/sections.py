@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Mapping, Optional
 
 from .enums import CompareWith, Fallback, FieldMethod, Parametrisation
 from .bounds import ros_name_problem
@@ -249,6 +249,45 @@ class Case1Section:
     servo_gain: Optional[tuple[float, float]] = key(None, "1/s", "K_s (default torque.K4)", positive=True)
 
 
+# ----------------------------------------------------------------------------- network (issue #12)
+def _leader_access(value: Any, k: str) -> Optional[tuple[str, ...]]:
+    """``network.leader_access``: ``all`` (None) or a non-empty list of robot names (checked against
+    ``robots.names`` by :func:`leader_relay.leader_access`)."""
+    if value == "all":
+        return None
+    if not isinstance(value, (list, tuple)) or not value or not all(isinstance(v, str) for v in value):
+        raise ScenarioError(k, f"expected 'all' or a non-empty list of robot names, got {value!r}")
+    return tuple(value)
+
+
+def _neighbours(value: Any, k: str) -> Optional[dict[str, tuple[str, ...]]]:
+    """``network.neighbours``: robot -> the robots it listens to (None: every other robot)."""
+    if value is None:
+        return None
+    if not isinstance(value, Mapping):
+        raise ScenarioError(k, f"expected a mapping robot -> list of robots, got {value!r}")
+    out: dict[str, tuple[str, ...]] = {}
+    for r, lst in value.items():
+        if not isinstance(lst, (list, tuple)) or not all(isinstance(m, str) for m in lst):
+            raise ScenarioError(f"{k}.{r}", f"expected a list of other robots, got {lst!r}")
+        out[str(r)] = tuple(lst)
+    return out
+
+
+@dataclass(frozen=True)
+class NetworkSection:
+    """``network``: partial access to the leader across hosts (:mod:`leader_relay`, docs/multihost.md).
+
+    The names are checked against ``robots.names``, and every robot's relay path from
+    the leader, by :func:`leader_relay.leader_access` (in :func:`scenario.load_scenario`).
+    """
+
+    leader_access: Optional[tuple[str, ...]] = key(None, "", "'all' (None) or the robots that hear /leader/state",
+                                                   parse=_leader_access)
+    neighbours: Optional[dict[str, tuple[str, ...]]] = key(None, "", "robot -> the robots it listens to "
+                                                           "(default: every other robot)", parse=_neighbours)
+
+
 # ----------------------------------------------------------------------------- the file
 @dataclass(frozen=True)
 class ScenarioFile:
@@ -267,8 +306,9 @@ class ScenarioFile:
     compare_with: CompareWith = key(CompareWith.NONE, "", "table2: print the paper's Table 2 beside ours")
     torque: TorqueGains = key(factory=TorqueGains, doc="the Case 2 torque loop (45)")
     case1: Case1Section = key(factory=Case1Section, doc="the Case 1 servo")
+    network: NetworkSection = key(factory=NetworkSection, doc="who hears the leader (partial access, issue #12)")
 
 
 __all__ = ["ScenarioFile", "LeaderSpec", "RemarkSixTwo", "ShapeSection", "EfdSpec", "TimeVariationSpec", "IpfSpec",
            "RobotsSection", "FrictionSpec", "DeploymentSection", "FilterSpec", "KinematicGains", "TvfSection",
-           "Case1Section", "ReferenceSpec", "PieceSpec"]
+           "Case1Section", "ReferenceSpec", "PieceSpec", "NetworkSection"]

@@ -28,6 +28,14 @@ Faults, each with a zero command (and the re-entry ramp of
   same step replaces an unusable one (``invalid_wait_s``); in realtime the
   odometry stays distrusted for ``invalid_hold_s`` after an unusable message.
 
+Partial access to the leader (scenario ``network``, realtime only,
+:mod:`ros.leader_relay`): the leader input is the freshest (largest leader
+stamp) usable leader state among ``/leader/state`` (robots of
+``network.leader_access`` only) and the neighbours' ``/<n>/leader_relay``;
+the controller relays it on its own ``leader_relay`` and judges it by the
+same rules (validity, ``leader_hold_s`` from the leader's own stamp, the
+extrapolation to the step's time; :mod:`core.leader_relay`).
+
 Latency compensation (realtime only): the controller acts on the pose
 predicted forward (:func:`core.kinematic.predict_pose`, (11) at the
 odometry's v, w) by the odometry-to-torque latency the plant measured at its
@@ -37,6 +45,9 @@ Sec. 7.1 diverges beyond about 0.1 s of latency (``bench/latency.py``: with
 it, stable to 0.16 s). The errors in ``tracking`` stay those of the
 odometry's pose; the horizons used are in the stats file
 (``latency_compensation_s``). Lockstep has no latency and never predicts.
+
+Exits on the shape's PHASE_DONE; with ``exit_on_phase`` (false; true on
+``run_host.sh``'s robot computers) on ``/formation/phase`` DONE too.
 
 Plain Twist output carries no stamp, so it is for realtime use (a real robot
 bridge), not lockstep.
@@ -50,7 +61,7 @@ from typing import Optional
 import numpy as np
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, UInt8
 from uav_ugv_msgs.msg import FormationShape, LeaderState as LeaderStateMsg, TrackingState
 
 from ..core.enums import Mode
@@ -62,8 +73,9 @@ from ..ros.checks import odometry_problem, shape_problem
 from ..ros.convert import (StepClock, cmd_vel, leader_planar, odometry_state, robot_from_namespace, shape_sample,
                            time_msg, tracking_msg)
 from ..ros.inputs import Input, Outputs, StepInputs, StepView
+from ..ros.leader_relay import partial_access, relay_input
 from ..ros.node_base import GraphNode, run
-from ..ros.qos import CONTROL_QOS, RECORDED_QOS
+from ..ros.qos import CONTROL_QOS, PHASE_QOS, RECORDED_QOS
 
 ODOM, SHAPE, LEADER = "odom", "shape", "leader"
 LEADER_HOLD_S = 0.5      # default leader_hold_s (the broadcaster holds the formation's time on the same rule)
@@ -78,6 +90,7 @@ class FormationController(GraphNode):
         self.declare_parameter("leader_hold_s", LEADER_HOLD_S)
         self.declare_parameter("leader_wait_s", 0.5)
         self.declare_parameter("base_frame", "")
+        self.declare_parameter("exit_on_phase", False)
         sc = self.sc
         self.robot = robot_from_namespace(self.get_namespace(), str(self.get_parameter("robot").value))
         if self.robot not in sc.robot_names:
@@ -98,14 +111,25 @@ class FormationController(GraphNode):
             self.create_subscription(Float64, topics.ACTUATION_LATENCY, self.on_latency, CONTROL_QOS)
         self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, topics.CMD_VEL, RECORDED_QOS)
         self.tracking_pub = self.create_publisher(TrackingState, topics.TRACKING, RECORDED_QOS)
+        partial = partial_access(sc)          # the relay feeds the leader input (ros.leader_relay)
         self.inputs = StepInputs(self, self.clock, [
             Input(ODOM, Odometry, topics.ODOM, CONTROL_QOS, trigger=True, check=odometry_problem,
                   invalid_hold_s=float(self.get_parameter("invalid_hold_s").value), reaction="commanding zero"),
             Input(SHAPE, FormationShape, topics.FORMATION_SHAPE, CONTROL_QOS, check=shape_problem,
                   reaction="commanding zero"),
             Input(LEADER, LeaderStateMsg, topics.LEADER_STATE, CONTROL_QOS, required=False,
-                  wait_s=float(self.get_parameter("leader_wait_s").value), reaction="ignored (stale leader)"),
+                  wait_s=float(self.get_parameter("leader_wait_s").value), reaction="ignored (stale leader)",
+                  subscribe=not partial),
         ], self.step, observe=self.observe)
+        self.relay = relay_input(self, self.robot, self.inputs, LEADER)   # None: every robot hears the leader
+        # exit_on_phase (run_host.sh's robot computers): the end of the run also from the latched phase, as the
+        # plant and the torque loop take it; on a starved link it gets through when the last shape does not
+        if bool(self.get_parameter("exit_on_phase").value):
+            self.create_subscription(UInt8, topics.FORMATION_PHASE, self.on_phase, PHASE_QOS)
+
+    def on_phase(self, msg: UInt8) -> None:
+        if msg.data == PHASE_DONE:
+            self.request_exit(0)
 
     def on_latency(self, msg: Float64) -> None:
         """The plant's measured odometry-to-torque latency (realtime): the horizon the pose is predicted by,
@@ -119,6 +143,8 @@ class FormationController(GraphNode):
 
     def extra_stats(self) -> dict:
         out = {"rejected_inputs": dict(self.inputs.rejected)} if self.inputs.rejected else {}
+        if self.relay is not None:
+            out["leader_samples_from"] = dict(self.relay.sources)     # partial access: samples taken per source
         if self.horizon_used:
             h = np.asarray(self.horizon_used)
             out["latency_compensation_s"] = {"mean": float(h.mean()), "max": float(h.max()), "steps": int(h.size)}

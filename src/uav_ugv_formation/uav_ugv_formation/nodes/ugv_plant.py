@@ -1,4 +1,4 @@
-"""Node ``ugv_plant``: simulates all N UGVs (11)-(13) and owns simulated time.
+"""Node ``ugv_plant``: simulates the UGVs (11)-(13) (all N, or the ``robots`` listed) and owns simulated time.
 
 Publishes ``/clock`` and each ``/<robot>/odom``; applies each robot's
 ``/<robot>/wheel_torques`` (Case 2) or its ``/<robot>/cmd_vel`` through the
@@ -29,8 +29,9 @@ velocity set-point for the servo (Case 1). Torques are saturated to
 too, and its set-points to v_max, w_max).
 
 Latency (realtime): at every tick the plant counts how many steps old each
-applied command is (its stamp is that of the odometry it was computed from),
-publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
+applied command is (its stamp is that of the odometry it was computed from: the
+steps are the odometries published since that one, on the stamps' own clock, k·dt
+or the wall clock of a robot host), publishes it on ``/<robot>/actuation_latency`` (std_msgs/Float64, s) before the
 next odometry (the controllers predict the pose forward by it), and writes
 p50/p95/max per robot as ``actuation_latency_s`` to its stats file;
 ``run_scenario`` prints them. Without that prediction the Case-2 loop of
@@ -67,12 +68,31 @@ zero velocity (in lockstep the current step is re-published at once). In
 lockstep the plant no longer waits for an estopped robot's command; when
 every robot is estopped it holds the current step. ``false`` does not release
 a simulated robot (restart the run).
+
+Across hosts (``scripts/run_host.sh``, docs/multihost.md): ``robots`` (string
+list, default all of the scenario) names the robots this plant simulates, each
+with its own friction and disturbance δ_j (rows of (11)-(13) are independent, so
+a plant of one robot computes exactly that robot's row of the full plant);
+``publish_clock`` (true) off leaves ``/clock`` to nobody (the hosts run on the
+wall clock); ``stamps: wall`` (realtime only) stamps each step with the wall
+(ROS) clock at the tick instead of k·dt, the time base every host shares
+(chrony/PTP). ``state_file`` (path, default none): the simulated robots' state
+(plant time t, (x, y, θ, v, w) per robot) is written there (atomically) every
+``state_every_s`` (0.1 s, wall) and at exit; ``resume: true`` starts from that
+file instead of ``robots.initial_poses``, at zero velocity: a robot computer
+whose processes died leaves its robot standing where it was (its drive stops on
+its motor timeout), and the restarted plant rejoins the run there.
+With ``stamps: wall`` the command gate's clock is the wall (ROS) clock too: a
+command's age is its age on this host's clock (hosts in sync to well under
+``command_max_age_s``; docs/multihost.md).
 """
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
@@ -85,6 +105,7 @@ from uav_ugv_msgs.msg import WheelTorques
 
 from ..core.enums import Mode
 from ..core.command_gate import LATE_DUPLICATE, CommandGate, latency_summary
+from ..core.errors import ScenarioError
 from ..core.formation import PHASE_DONE
 from ..core.limits import MAX_SPEED, saturate_command, saturate_torques
 from ..core.sim import make_plant, velocity_loops
@@ -109,23 +130,36 @@ class UgvPlant(GraphNode):
         self.declare_parameter("command_max_age_s", 0.5)
         self.declare_parameter("command_max_future_s", 0.1)
         self.declare_parameter("viz", True)
+        self.declare_parameter("robots", [""])
+        self.declare_parameter("publish_clock", True)
+        self.declare_parameter("stamps", "sim")
+        self.declare_parameter("state_file", "")
+        self.declare_parameter("state_every_s", 0.1)
+        self.declare_parameter("resume", False)
         self.step_timeout = float(self.get_parameter("step_timeout_s").value)
         self.resend = float(self.get_parameter("resend_s").value)
         self.progress_every = float(self.get_parameter("progress_every_s").value)
         sc = self.sc
         self.clock = StepClock(sc.dt)
-        models = friction_models(sc)
-        self.plant = make_plant(sc, models)
+        self.names = self._own_robots()
+        rows = [sc.robot_names.index(n) for n in self.names]
+        models = [friction_models(sc)[j] for j in rows]
+        self.plant = make_plant(sc, models, rows)
         self.case1_servo = velocity_loops(sc, models) if sc.case == 1 else None
-        self.names = list(sc.robot_names)
-        self.clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, RECORDED_QOS)   # recorded: ros/qos.py
+        self.wall_stamps = self._stamps()
+        self.state_file = str(self.get_parameter("state_file").value)
+        self.state_every = float(self.get_parameter("state_every_s").value)
+        self.state_saved = 0.0
+        if bool(self.get_parameter("resume").value):
+            self._resume()
+        self.clock_pub = (self.create_publisher(ClockMsg, topics.CLOCK, RECORDED_QOS)   # recorded: ros/qos.py
+                          if bool(self.get_parameter("publish_clock").value) else None)
         self.odom_pubs = [self.create_publisher(Odometry, topics.robot_topic(n, topics.ODOM), RECORDED_QOS)
                           for n in self.names]
         ages = {}
         for p in ("command_max_age_s", "command_max_future_s"):
             v = self.get_parameter(p).value
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= float(v) < 3600.0:
-                from ..core.errors import ScenarioError
                 raise ScenarioError(p, f"parameter '{p}' must be a number of seconds in [0, 3600), got {v!r}")
             ages[p] = int(float(v) * 1e9)
         self.gate = CommandGate(len(self.names), self.clock.dt_ns, self.mode == Mode.LOCKSTEP,
@@ -154,6 +188,7 @@ class UgvPlant(GraphNode):
         self.wall0 = time.monotonic()
         self.step_started = time.monotonic()
         self.last_sent = 0.0
+        self.odom_stamp_ns = 0               # the stamp of the odometry last published (the state being stepped)
         self.late_logged = False
         self.next_progress = 0.0
         self.phase = 1
@@ -165,7 +200,15 @@ class UgvPlant(GraphNode):
         expected = topics.graph_topics(self.names, viz=bool(self.get_parameter("viz").value))
         if sc.case == 1:
             expected = {t: v for t, v in expected.items() if not t.endswith("/" + topics.WHEEL_TORQUES)}
+        if sc.network is not None and sc.network.partial:     # every controller relays the leader's state
+            expected.update({topics.robot_topic(n, "leader_relay"): topics.TYPES[topics.LEADER_STATE]
+                             for n in self.names})
         self.expected_topics = sorted(expected)
+        # the recorder must hold every topic of the graph from the first step; a plant of some robots
+        # (across hosts) answers for its own robots' topics only (the ground station gates the rest)
+        own = [n for n in self.get_parameter("robots").value if n]
+        self.recorded_topics = set(expected) if not own else {
+            t for t in expected if any(t.startswith(f"/{n}/") for n in self.names)}
         self.recorder_matched: set[str] = set()
         if self.wait_recorder:
             latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -174,7 +217,65 @@ class UgvPlant(GraphNode):
                                      lambda m: setattr(self, "recorder_matched", set(json.loads(m.data))), latched)
         self.started = False
         self.start_timer = self.create_timer(0.1, self.on_start_check, clock=self.wall)
-        self.get_logger().info(f"{len(self.names)} robots, case {sc.case}, dt {sc.dt} s, {self.mode}")
+        self.get_logger().info(f"{len(self.names)} robots ({', '.join(self.names)}), case {sc.case}, dt {sc.dt} s, "
+                               f"{self.mode}" + (", wall-clock stamps" if self.wall_stamps else ""))
+
+    # ------------------------------------------------------------------ hosts (docstring: across hosts)
+    def _own_robots(self) -> list[str]:
+        own = [n for n in self.get_parameter("robots").value if n]
+        unknown = [n for n in own if n not in self.sc.robot_names]
+        if unknown or len(set(own)) != len(own):
+            raise ScenarioError("robots", f"parameter 'robots' must list distinct robots of {list(self.sc.robot_names)}"
+                                          f", got {own}")
+        return [n for n in self.sc.robot_names if n in own] if own else list(self.sc.robot_names)
+
+    def _stamps(self) -> bool:
+        kind = str(self.get_parameter("stamps").value)
+        if kind not in ("sim", "wall"):
+            raise ScenarioError("stamps", f"parameter 'stamps' must be 'sim' or 'wall', got {kind!r}")
+        if kind == "wall" and self.mode != Mode.REALTIME:
+            raise ScenarioError("stamps", "parameter 'stamps' = 'wall' needs mode 'realtime' (lockstep steps are k*dt)")
+        return kind == "wall"
+
+    def _resume(self) -> None:
+        """Start from ``state_file``: the plant time and each robot's pose, at zero velocity."""
+        try:
+            saved = json.loads(Path(self.state_file).read_text())
+            t, robots = float(saved["t"]), saved["robots"]
+            state = np.array([[float(v) for v in robots[n][:3]] + [0.0, 0.0] for n in self.names])
+        except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:
+            raise ScenarioError("resume", f"cannot resume from state_file {self.state_file!r}: {exc}") from None
+        if not np.isfinite(state).all() or not np.isfinite(t):
+            raise ScenarioError("resume", f"state_file {self.state_file!r} holds a non-finite state")
+        self.plant.state[:] = state
+        self.plant.t = t
+        self.get_logger().warning(f"resumed from {self.state_file} at plant time {t:.2f} s: "
+                                  + ", ".join(f"{n} at ({s[0]:.3f}, {s[1]:.3f}, {s[2]:.3f})"
+                                              for n, s in zip(self.names, state)) + ", standing")
+
+    def save_state(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not self.state_file or (not force and now - self.state_saved < self.state_every):
+            return
+        self.state_saved = now
+        data = {"t": self.plant.t, "k": self.k,
+                "robots": {n: [float(v) for v in row] for n, row in zip(self.names, self.plant.state)}}
+        tmp = f"{self.state_file}.tmp"
+        Path(tmp).parent.mkdir(parents=True, exist_ok=True)
+        Path(tmp).write_text(json.dumps(data))
+        os.replace(tmp, self.state_file)
+
+    def step_stamp(self):
+        """The stamp of the current step: k·dt, or the wall (ROS) clock now (``stamps: wall``)."""
+        return self.get_clock().now().to_msg() if self.wall_stamps else self.clock.stamp(self.k)
+
+    def now_ns(self) -> int:
+        """The command gate's clock [ns]: k·dt of the current step, or the wall (ROS) clock now (``stamps: wall``)."""
+        return self.get_clock().now().nanoseconds if self.wall_stamps else self.clock.ns(self.k)
+
+    def on_shutdown(self) -> None:
+        self.save_state(force=True)
+        super().on_shutdown()
 
     def missing_from_graph(self) -> list[str]:
         """Topics still without a publisher (or without the recorder's subscription)."""
@@ -183,7 +284,7 @@ class UgvPlant(GraphNode):
             if t != topics.CLOCK and t not in (topics.robot_topic(n, topics.ODOM) for n in self.names) \
                     and self.count_publishers(t) == 0:
                 missing.append(f"{t} (publisher)")
-            elif self.wait_recorder and t not in self.recorder_matched:
+            elif self.wait_recorder and t in self.recorded_topics and t not in self.recorder_matched:
                 missing.append(f"{t} (recorder)")
         return missing
 
@@ -211,11 +312,14 @@ class UgvPlant(GraphNode):
 
     # ------------------------------------------------------------------ I/O
     def publish_step(self) -> None:
-        stamp = self.clock.stamp(self.k)
+        stamp = self.step_stamp()
+        self.odom_stamp_ns = stamp_ns(stamp)
         for j, (n, pub) in enumerate(zip(self.names, self.odom_pubs)):   # odometry first: it starts the loop
             pub.publish(odometry(stamp, n, self.plant.state[j], self.sc.ugv.d))
-        self.clock_pub.publish(ClockMsg(clock=stamp))
+        if self.clock_pub is not None:
+            self.clock_pub.publish(ClockMsg(clock=stamp))
         self.last_sent = time.monotonic()
+        self.save_state()
         t = self.clock.t(self.k)
         if t >= self.next_progress:
             self.get_logger().info(f"t = {t:7.2f} s  phase {self.phase}")
@@ -224,7 +328,7 @@ class UgvPlant(GraphNode):
     def _command(self, j: int, stamp: int, value: np.ndarray, topic: str) -> None:
         if not self.started or self.done:
             return
-        now = self.clock.ns(self.k)
+        now = self.now_ns()
         reason = self.gate.offer(j, stamp, value, now)
         if reason is not None:
             if reason != LATE_DUPLICATE:
@@ -301,7 +405,7 @@ class UgvPlant(GraphNode):
     # ------------------------------------------------------------------ stepping
     def torques(self) -> np.ndarray:
         """Wheel torques to apply now: the gate's commands (zero where stale), within the limits."""
-        now = self.clock.ns(self.k)
+        now = self.now_ns()
         commands = self.gate.applied(now)
         stale = set(np.flatnonzero(~self.gate.fresh(now)).tolist()) - self.estopped   # estopped: braked anyway
         for j in stale - self.stale_robots:
@@ -361,9 +465,11 @@ class UgvPlant(GraphNode):
 
     def on_realtime_tick(self) -> None:
         if not self.done:
-            now = self.clock.ns(self.k)
-            for j in np.flatnonzero(self.gate.fresh(now)):      # how old each applied command is (its odometry)
-                steps = int(round((now - int(self.gate.stamp[j])) / self.clock.dt_ns))
+            # how old each applied command is: odometries published since the one it was computed from (the
+            # state about to be stepped is the last one published). Stamps: k*dt or the wall clock (robot hosts),
+            # the gate judges freshness on the same clock (now_ns); wall stamps against k*dt gave -1.8e9 s here
+            for j in np.flatnonzero(self.gate.fresh(self.now_ns())):
+                steps = max(0, int(round((self.odom_stamp_ns - int(self.gate.stamp[j])) / self.clock.dt_ns)))
                 self.latency_steps[j][steps] += 1
                 self.latency_pubs[j].publish(Float64(data=steps * self.sc.dt))   # before the next odometry
             self.step_plant()

@@ -104,6 +104,7 @@ class Input:
     check: Callable[[Any], Optional[str]] = finite_problem
     invalid_hold_s: float = 0.0          # realtime: unusable for this long (stamps) after an unusable message
     reaction: str = "ignored"            # what the node does with an unusable one (for the log line)
+    subscribe: bool = True               # False: the node feeds it with StepInputs.put (the leader relay, #12)
 
 
 @dataclass(slots=True)
@@ -163,7 +164,7 @@ class StepInputs:
         self.absent: set[str] = set()
         self.rt_problem: dict[str, str] = {}
         self.rt_hold_until: dict[str, int] = {}
-        for spec in inputs:
+        for spec in (i for i in inputs if i.subscribe):
             node.create_subscription(spec.msg_type, spec.topic, lambda m, n=spec.name: self.put(n, m), spec.qos)
         if self.lockstep:
             period = float(node.get_parameter("input_poll_s").value)
@@ -176,6 +177,10 @@ class StepInputs:
     def _reject(self, spec: Input, kind: str, text: str) -> None:
         self.rejected[f"{spec.name}: {kind}"] += 1
         self.log(f"{spec.name}:{kind}", f"{self.node.resolve_topic_name(spec.topic)}: {text}")
+
+    def reject(self, name: str, kind: str, text: str) -> None:
+        """Count and log (throttled) a message of input ``name`` refused by the node's own rule ``kind``."""
+        self._reject(self.specs[name], kind, text)
 
     def _publish(self, outputs: Outputs) -> None:
         for out in outputs:

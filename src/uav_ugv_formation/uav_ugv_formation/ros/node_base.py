@@ -262,7 +262,7 @@ def _prog() -> str:
 
 
 def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] = None,
-             bad_parameter: tuple[type[BaseException], ...] = ()) -> int:
+             bad_parameter: tuple[type[BaseException], ...] = (), end_together: bool = False) -> int:
     """Several nodes in one process with one executor (composition), messages between
     them intra-process (:mod:`ros.intra`); one node is ``run``, the Robotino bridge the same.
 
@@ -271,7 +271,10 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
     code is the most severe of the nodes' codes (:func:`core.status.most_severe`: a composed process whose
     plant diverged (6) and whose other node failed (4) exits 4). A bad scenario or parameter in any node
     (``ScenarioError``, ``ValueError``, or one of ``bad_parameter`` raised while building it): one line,
-    exit 2.
+    exit 2. ``end_together`` (a robot computer across hosts, ``composed host@R``; its nodes are
+    :class:`GraphNode`): the first node to exit 0 (it saw the end of the run) ends the others with 0 too:
+    over a starved link the latched phase DONE reached the torque loop's reader and not the plant's for
+    over 6 s.
     """
     rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = {"sig": None}
@@ -323,6 +326,11 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
         gc.freeze()
         while rclpy.ok() and stop["sig"] is None and any(n.exit_code is None for n in nodes):
             executor.spin_once(timeout_sec=0.05)
+            if end_together and any(n.exit_code == 0 for n in nodes):
+                for node in nodes:
+                    if node.exit_code is None:
+                        node.get_logger().info("the run is over for this robot computer (another node saw the end)")
+                        node.request_exit(0)
             for node in nodes:     # a node that is done leaves the executor (and says goodbye) at once
                 if node.exit_code is not None and node in executor.get_nodes():
                     node.on_shutdown()

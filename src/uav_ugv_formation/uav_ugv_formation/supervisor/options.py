@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Callable, Optional, Sequence, Union
 
 from ..core.enums import Mode, RobotsKind
 
@@ -149,3 +150,27 @@ def _check_robot_options(a: argparse.Namespace) -> None:
         raise UsageError("--base-port: only with --robots rest-emulator (give real robots' ports in --hosts)")
     if a.sid_file and not Path(a.sid_file).is_file():
         raise UsageError(f"--sid-file: no such file {a.sid_file!r}")
+
+
+def begin(argv: Optional[Sequence[str]], doc: str, prog: str, parse: Callable[[Sequence[str]], Any],
+          deployment_field: Callable[[Any], bool] = lambda _opts: True) -> Union[int, tuple[Any, Any]]:
+    """A supervising command's start (run_scenario.sh, run_host.sh): ``(options, scenario)``, or the exit status
+    when there is nothing to run: 0 for ``--help``, 2 without arguments or on a bad option or scenario (one line
+    on stderr). ``deployment_field(options)``: whether loading certifies the Task-1 field too."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(doc)
+        return 0 if argv else 2
+    try:
+        opts = parse(argv)
+    except UsageError as exc:
+        print(f"{prog}: {exc} (see --help)", file=sys.stderr)
+        return 2
+    from ..core.errors import ScenarioError
+    from ..core.scenario import load_scenario
+
+    try:
+        return opts, load_scenario(opts.config, case=opts.case, deployment_field=deployment_field(opts))
+    except ScenarioError as exc:
+        print(f"{prog}: bad scenario {opts.config}: {exc}", file=sys.stderr)
+        return 2

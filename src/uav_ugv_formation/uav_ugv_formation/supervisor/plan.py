@@ -37,7 +37,7 @@ each robot on its own wall clock).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional, Sequence
 
@@ -46,6 +46,7 @@ from .procs import Proc
 from .watch import Watched
 
 if TYPE_CHECKING:
+    from .ground import GroundWatch
     from .options import Options
 
 
@@ -58,15 +59,32 @@ class Plan:
     procs: list[Proc]
     watched: list[Watched]
     writers: dict[str, str]        # topic of the graph -> the one node that may publish it
-    summary: Path
+    summary: Optional[Path]        # the run summary the broadcaster writes (None: not on this host)
     bag: Optional[Path]
     robots: RobotsKind = RobotsKind.SIM    # sim | rest-emulator | rest (Robotino bridges, no plant)
     emulator_stats: Optional[Path] = None
+    # across hosts (supervisor/hosts.py, run_host.sh): this host, the robots its estop stops, its own nodes
+    # (the duplicate check covers only those), how long a duplicate must persist to be one
+    host: Optional[str] = None
+    estop_robots: Optional[tuple[str, ...]] = None
+    own_nodes: Optional[frozenset[str]] = None
+    dupe_persist_s: float = 0.0
+    end_on_clean_exit: bool = False   # a robot host: every graph process exited 0 (they saw phase DONE) ends the run
+    env: dict[str, Optional[str]] = field(default_factory=dict)    # changes to the processes' environment (None: unset)
     view: Optional[str] = None     # the live view's address (ws://H:P) with --foxglove
+    # a robot host: whether the ground station left, and was that the run's end (supervisor/ground.py);
+    # ground_file keeps its Task-2 start for a restart of the host
+    ground: Optional["GroundWatch"] = None
+    ground_file: Optional[Path] = None
 
     @property
     def bridges(self) -> bool:
         return self.robots != RobotsKind.SIM
+
+    @property
+    def wall_stamps(self) -> bool:
+        """Stamps are wall-clock (Robotino bridges, hosts): the watch counts steps from the first one."""
+        return self.bridges or self.host is not None
 
 
 def scripts_dir() -> Path:

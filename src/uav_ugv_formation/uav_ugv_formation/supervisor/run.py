@@ -1,6 +1,7 @@
 """The supervised run of cli/run_scenario.py: start, watch, estop, stop in order; its outcome and exit status."""
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import resource
@@ -13,12 +14,13 @@ from typing import Any, Optional
 
 from ..core.status import ExitStatus, most_severe, summary_verdict
 from ..ros.recorder_gate import write_published
+from ..ros.teardown import bounded_teardown
 from .plan import Plan
 from .procs import Proc, describe_exit, node_status, pids_running_node, stop_in_order
 from .watch import Fault, ProgressWatch, run_time
 from .results import _last_line, _processes, diverged_nodes, latency_line, print_summary, report_counts
 
-from .options import Options
+from .options import Options, UsageError
 
 PROG = "run_scenario.sh"
 PHASE_DONE = 3
@@ -27,6 +29,8 @@ ESTOP_ACK_S = 1.0            # wait for the estop acknowledgements at most this 
 ZERO_WAIT_S = 2.0            # ... and for zero-velocity odometry of every robot at most this long
 ZERO_WAIT_ROBOTS_S = 5.0     # ... on Robotinos (from 0.68 m/s: the robot's 500 ms motor timeout, or its 1.7 s ramp)
 DUPES_EVERY_S = 0.5
+GROUND_EVERY_S = 0.2      # a robot host looks for the ground station's writers (supervisor/ground.py)
+CLOSE_S = 10.0            # the supervisor's own ROS node torn down within this, else it exits without (close_bounded)
 
 
 # ----------------------------------------------------------------------------- the run
@@ -39,6 +43,7 @@ class Outcome:
     estop: Optional[dict] = None
     interrupted: bool = False
     done: bool = False
+    ended_by: Optional[str] = None    # across hosts: phase (DONE heard), nodes (they exited on it), ground_left
 
     def stopping_faults(self) -> list[dict]:
         """The faults that stopped the run (not the live view's exit)."""
@@ -59,18 +64,20 @@ class Supervisor:
 
         self.opts, self.sc, self.out, self.plan = opts, sc, out, plan
         self.graph_procs = [p for p in plan.procs if p.role == "graph"]     # they exit by themselves at the end
-        self.services = [p for p in plan.procs if p.role in ("bridge", "robots")]    # they run until stopped
+        self.services = [p for p in plan.procs if p.role in ("bridge", "robots", "discovery")]    # run until stopped
         self.views = [p for p in plan.procs if p.role == "view"]     # the live view: nothing waits for it
         self.recorder = next((p for p in plan.procs if p.role == "recorder"), None)
         self.outcome = Outcome()
         self.signal: Optional[int] = None
         self.watch = ProgressWatch(plan.watched, sc.dt, opts.mode, opts.stall_s, opts.silence_s, opts.startup_s,
-                                   started_wall=time.monotonic(), relative_stamps=plan.bridges)
+                                   started_wall=time.monotonic(), relative_stamps=plan.wall_stamps)
         types = {w.topic: (topics.TYPES.get(w.topic) or topics.TYPES[w.topic.rsplit("/", 1)[1]]) for w in plan.watched}
-        self.ros = SupervisorNode(list(sc.robot_names), plan.watched, self.watch.record, types)
+        self.robots = list(plan.estop_robots or sc.robot_names)      # the robots this supervisor stops
+        self.ros = SupervisorNode(self.robots, plan.watched, self.watch.record, types)
         self.progress = Progress(enabled=not opts.quiet)
         self.done_wall: Optional[float] = None
         self.early_exits: dict[str, float] = {}
+        self.dupes_since: dict[str, float] = {}      # duplicate line -> when first seen (plan.dupe_persist_s)
         self.allowed_seen: set[tuple[str, str]] = set()      # (topic, node) of --allow-publisher, reported once
         self.views_down: set[str] = set()
 
@@ -81,6 +88,11 @@ class Supervisor:
     # ------------------------------------------------------------------ start
     def start(self) -> None:
         env = dict(os.environ)
+        for name, value in self.plan.env.items():
+            if value is None:
+                env.pop(name, None)
+            else:
+                env[name] = value
         for p in self.plan.procs:
             p.start(env)
             if not self.opts.quiet:
@@ -118,6 +130,13 @@ class Supervisor:
         return p.nodes[0] if len(p.nodes) == 1 else f"{p.label} [{', '.join(p.nodes)}]"
 
     def _check_procs(self, now: float) -> Optional[Fault]:
+        if self.plan.end_on_clean_exit and not self.watch.done and self.graph_procs \
+                and all(p.poll() == 0 for p in self.graph_procs):
+            # a robot host (run_host.sh): its nodes exit 0 only on phase DONE, which reached them; the
+            # supervisor's own copy of the phase may still be on its way over a starved link
+            self.watch.done, self.done_wall = True, now
+            self.outcome.ended_by = "nodes"
+            self.say("[run] the host's nodes saw the end of the run (phase DONE) and exited")
         for p in self.plan.procs:
             rc = p.poll()
             if rc is None or p.role == "view":     # the view: _check_views
@@ -147,14 +166,38 @@ class Supervisor:
                 if (topic, n) not in self.allowed_seen:
                     self.allowed_seen.add((topic, n))
                     self.say(f"[run] {n} also publishes on {topic} (--allow-publisher): not a fault", err=True)
-        found = [(name, f"{n} nodes named {name} ({self._pids(name)})") for name, n in duplicate_nodes(nodes).items()]
+        own = self.plan.own_nodes
+        found = [(name, f"{n} nodes named {name} ({self._pids(name)})") for name, n in duplicate_nodes(nodes).items()
+                 if own is None or name in own]
         for topic, names in extra_publishers(pubs, list(writers), allowed).items():
             shown = [n if "_UNKNOWN_" not in n else "(a node not yet named)" for n in names]
             found.append((writers[topic], f"{len(names)} publishers on {topic}: {', '.join(shown)} "
                                           f"({self._pids(writers[topic])})"))
+        if self.plan.dupe_persist_s > 0:      # across hosts: a killed host's participants outlive it by their lease
+            now = time.monotonic()
+            self.dupes_since = {key: self.dupes_since.get(key, now) for key in (n for n, _ in found)}
+            found = [(n, line + f" (for {now - self.dupes_since[n]:.1f} s)") for n, line in found
+                     if now - self.dupes_since[n] >= self.plan.dupe_persist_s]
         if not found:
             return None
         return Fault(found[0][0], "duplicate in the graph: " + "; ".join(line for _, line in found))
+
+    def _check_ground(self, now: float) -> Optional[Fault]:
+        """A robot host: the ground station gone after Task 2 ends the run (0), gone mid-run a fault (supervisor/ground.py)."""
+        from ..supervisor import ground
+
+        g = self.plan.ground
+        had = g.tvf_unix_s
+        v = g.update(time.time(), self.ros.phase, self.ros.any_writer(ground.ground_topics()))
+        if had is None and g.tvf_unix_s is not None and self.plan.ground_file is not None:
+            ground.save(self.plan.ground_file, g)
+        if isinstance(v, Fault):
+            return v
+        if v is not None:
+            self.watch.done, self.done_wall = True, now
+            self.outcome.ended_by = "ground_left"
+            self.say(f"[run] {v}")
+        return None
 
     def _pids(self, name: str) -> str:
         ours = [p for p in self.plan.procs if name in p.nodes]
@@ -165,7 +208,7 @@ class Supervisor:
         return "; ".join(parts)
 
     def loop(self) -> None:
-        next_watch = next_dupes = 0.0
+        next_watch = next_dupes = next_ground = 0.0
         while True:
             self.ros.spin_once(0.05)
             now = time.monotonic()
@@ -175,6 +218,7 @@ class Supervisor:
                 return
             if self.ros.phase == PHASE_DONE and not self.watch.done:
                 self.watch.done, self.done_wall = True, now
+                self.outcome.ended_by = "phase"
                 if not self.opts.quiet:
                     self.say(f"[run] end of the run at t = {run_time(self.watch):.2f} s: waiting for the nodes to exit")
             f = self._check_procs(now)
@@ -186,6 +230,12 @@ class Supervisor:
             if f is None and now >= next_dupes:
                 next_dupes = now + DUPES_EVERY_S
                 f = self._check_dupes()
+            if f is None and self.plan.ground is not None and not self.watch.done and now >= next_ground:
+                next_ground = now + GROUND_EVERY_S
+                f = self._check_ground(now)
+                if f is None and self.watch.done:       # the ground station left after Task 2: the end
+                    self.outcome.done = True
+                    return
             if f is not None:
                 self.fault(f)
                 return
@@ -210,12 +260,12 @@ class Supervisor:
 
         sent = time.time()
         reached = self.ros.estop(ESTOP_ACK_S)
-        robots = list(self.sc.robot_names)
+        robots = self.robots
         if self.plan.bridges and self.plan.bag is not None:      # /<r>/estop is recorded: count what we sent
             write_published(str(self.out / "stats"), "/" + self.ros.node.get_name(),
                             {topics.robot_topic(r, topics.ESTOP): 1 for r in robots})
         # the robots whose odometry source (plant, bridge) still runs
-        live = [r for r in robots if any(self.plan.writers[topics.robot_topic(r, topics.ODOM)] in p.nodes
+        live = [r for r in robots if any(self.plan.writers.get(topics.robot_topic(r, topics.ODOM)) in p.nodes
                                          and p.poll() is None for p in self.plan.procs)]
         end = time.monotonic() + (ZERO_WAIT_ROBOTS_S if self.plan.bridges else ZERO_WAIT_S)
         while time.monotonic() < end and not set(live) <= self.ros.zero_seen:
@@ -263,16 +313,16 @@ def finish(sup: Supervisor) -> int:
     latency = latency_line(out / "stats")
     if latency:
         print(latency, flush=True)
-    if plan.summary.is_file() and (o.done or o.interrupted):
+    if plan.summary is not None and plan.summary.is_file() and (o.done or o.interrupted):
         s = json.loads(plan.summary.read_text())
         status, lines = summary_verdict(s)
         print_summary(s)
         for line in lines:
             o.add(status, line) if status != ExitStatus.SUCCESS else print(f"[run] warning: {line}", flush=True)
         print(f"[run] summary: {plan.summary}", flush=True)
-    elif o.done and not o.stopping_faults():
+    elif o.done and not o.stopping_faults() and plan.summary is not None:
         o.add(ExitStatus.NODE_FAILURE, f"/efd_shape_broadcaster: no run summary written ({plan.summary})")
-    if plan.bridges and plan.summary.is_file() and o.done:
+    if plan.bridges and plan.summary is not None and plan.summary.is_file() and o.done:
         from ..cli.robotino_loop import compare
 
         compare(sup.sc, out, json.loads(plan.summary.read_text()), plan.robots, _processes(plan),
@@ -286,6 +336,9 @@ def finish(sup: Supervisor) -> int:
                "run_time_s": run_time(sup.watch), "wall_s": time.monotonic() - sup.watch.started_wall,
                "supervisor_cpu_s": me.ru_utime + me.ru_stime, "processes_cpu_s": kids.ru_utime + kids.ru_stime,
                "processes": _processes(plan)}
+    if plan.host is not None:
+        verdict["host"] = plan.host
+        verdict["ended_by"] = o.ended_by       # phase | nodes | ground_left | null (a fault, a signal)
     if plan.bridges:
         verdict["endpoints"] = {r: list(e) for r, e in zip(sup.sc.robot_names, sup.opts.endpoints)}
     (out / "run.json").write_text(json.dumps(verdict, indent=2) + "\n")
@@ -297,3 +350,84 @@ def finish(sup: Supervisor) -> int:
     if not o.reasons:
         print(f"{head}: stopped on request (logs in {out / 'logs'})", file=sys.stderr, flush=True)
     return int(status)
+
+
+def prepare_out(out: Path, record: bool) -> None:
+    """Make DIR/logs, remove what an earlier run left there; UsageError (--out) if DIR/bag exists already."""
+    if record and (out / "bag").exists():
+        raise UsageError(f"--out: {out / 'bag'} exists already (choose another --out)")
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    for stale in ("summary.json", "counts.json", "run.json", "loop.json", "emulator_stats.json"):
+        (out / stale).unlink(missing_ok=True)
+    for f in (out / "stats").glob("*.json"):
+        f.unlink()
+
+
+def run_dir(prog: str, given: Optional[Path], default: Path, record: bool) -> Optional[Path]:
+    """The run's DIR (``--out``, else ``default``), resolved and prepared (:func:`prepare_out`); None, after one
+    line on stderr, when ``--out`` is refused (its bag exists already: exit 2)."""
+    out = (given or default).resolve()
+    try:
+        prepare_out(out, record)
+    except UsageError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return None
+    return out
+
+
+def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
+    """Start, watch, stop and judge ``plan`` (also each host's part: ``cli/run_host.py``); the exit status.
+
+    ``kill -USR1`` the supervisor's pid: every thread's Python stack on its stderr (faulthandler), the run going
+    on; for a supervisor that does not exit (the test bed sends it before stopping a host still running).
+    The verdict (``run.json``, the exit status) is made before the supervisor's own ROS node is torn down, and
+    that teardown is bounded (:func:`close_bounded`).
+    """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    sup = Supervisor(opts, sc, out, plan)
+
+    def on_signal(signum, _frame):
+        if sup.signal is None:
+            sup.signal = signum
+
+    signal.signal(signal.SIGINT, on_signal)     # also: children start with the default dispositions
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        sup.start()
+        sup.loop()
+        if sup.outcome.stopping_faults() or sup.outcome.interrupted:
+            sup.estop()
+        sup.stop()
+    except BaseException:
+        stop_in_order(plan.procs, signal.SIGINT, opts.kill_after_s, opts.kill_after_s)
+        with bounded_teardown(ExitStatus.FAILURE, "[run] supervisor"):
+            sup.close()
+        raise
+    status = finish(sup)
+    close_bounded(sup, status, out / "run.json")
+    return status
+
+
+def close_bounded(sup: "Supervisor", status: int, verdict: Path, limit_s: float = CLOSE_S) -> None:
+    """Tear the supervisor's ROS node down (DDS participant, rclpy context) within ``limit_s``, else exit with
+    ``status`` (the verdict, already made: the run is judged, its processes stopped, its bag closed).
+
+    The bound is :func:`ros.teardown.bounded_teardown`'s: Fast DDS's participant deletion can spin for tens of
+    seconds with the GIL held (eProsima/Fast-DDS#6513, seen in graph nodes; a robot host's supervisor once never
+    exited after stopping its robot, the ground station SIGKILLed mid-run, 1 bed run in 4), so no Python can act
+    then; a POSIX timer prints the one line and exits. The verdict file carries ``"teardown"`` while the teardown
+    runs (nothing can be written once it is stuck); a teardown in time removes it again."""
+    line = (f"the supervisor's own ROS node did not shut down within {limit_s:g} s (DDS teardown): exited "
+            f"with the verdict made ({status})")
+    data = None
+    try:
+        data = json.loads(verdict.read_text())
+        verdict.write_text(json.dumps({**data, "teardown": line}, indent=2) + "\n")
+    except (OSError, ValueError):
+        data = None
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with bounded_teardown(status, "[run] supervisor", limit_s):
+        sup.close()
+    if data is not None:
+        verdict.write_text(json.dumps(data, indent=2) + "\n")
