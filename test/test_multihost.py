@@ -520,6 +520,7 @@ def test_links_down_robots_predict_then_hold_zero_then_take_the_leader_up_again(
     for r, x in down["robots"].items():  # every robot lost the leader: held zero, then took it up again
         assert x["commands"]["held"] > 0 and x["recovery"]["leader_back_s"] is not None, (r, x)
         _zero_on_the_hold_rule(f, x["commands"], r)
+    back_at = {}           # robot -> wall time its leader came back after its own cut (the cuts follow a fixed schedule)
     for fault in robot_cuts:
         _no_stale_command(fault)
         cut = fault["robots"][fault["host"]]
@@ -528,8 +529,15 @@ def test_links_down_robots_predict_then_hold_zero_then_take_the_leader_up_again(
             _zero_on_the_hold_rule(f, cut["commands"], fault["host"])    # not before its sample was that old
         assert cut["recovery"]["leader_back_s"] is not None  # the leader's state reached it again
         for r, x in fault["robots"].items():
-            if r != fault["host"]:       # the others never lost the leader
+            if r == fault["host"]:
+                continue
+            if back_at.get(r, -math.inf) > fault["t_down"]:
+                # the tail of its own cut (its leader came back inside this window, a loaded bed): no stale
+                # non-zero command, the hold rule, and nothing more is asked of it here
+                assert x["commands"]["max_age_nonzero_s"] < 0.5, (r, x["commands"])
+            else:                        # the others never lost the leader
                 assert x["commands"]["max_age_s"] < 0.5 and x["commands"]["held"] == 0, (r, x["commands"])
+        back_at[fault["host"]] = fault["t_up"] + cut["recovery"]["leader_back_s"]
     _own_record_complete(f)
     _latency_on_the_host_clock(f)
     lost = {t: c["lost_at_ground"] for t, c in f["counts"].items()}
