@@ -35,6 +35,7 @@ from uav_ugv_formation.core.formation import PHASE_DONE, PHASE_TVF, ShapeBroadca
 from uav_ugv_formation.core.limits import (RobotLimits, acceleration_capability, ramp, reentry_time,
                                            saturate_command, saturate_torques)
 from uav_ugv_formation.core.scenario import load_scenario
+from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
 from uav_ugv_formation.core.sim import leader_planar, next_task_time, sim_parts, simulate
 
 CONFIG = REPO / "config"
@@ -302,7 +303,7 @@ class NanOdometry:
 from fault_util import INJECTED, Probe, graph, nonfinite_messages, pause, pid_of, resume   # noqa: E402
 
 
-def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=900):
+def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=900, extra=()):
     """The graph of ``config`` in ``mode`` with a probe (and an injector); ``during(lines, probe)`` runs while
     it goes. Returns (exit status, output, probe, injector)."""
     require_graph()
@@ -313,7 +314,7 @@ def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=90
     try:
         # the injector is a second publisher on a graph topic: named to the supervisor, so it is no fault
         allow = ("--allow-publisher", "/fault_probe") if inject else ()
-        with graph(config, tmp_path / "run", env, "--mode", mode, *allow) as (proc, lines):
+        with graph(config, tmp_path / "run", env, "--mode", mode, *allow, *extra) as (proc, lines):
             if during is not None:
                 during(lines, probe)
             proc.wait(timeout)
@@ -427,15 +428,26 @@ def _pause_leader(seconds: float, from_task_s: float = 3.0):
     return during
 
 
-@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+@pytest.mark.parametrize("mode", ["lockstep", "realtime", "realtime-fifo"])
 def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
+    """realtime-fifo: realtime with the control loop under SCHED_FIFO (``--control-rt-priority 10``, the
+    setting docs/graph.md recommends on a loaded host): it must not diverge."""
+    fifo = mode == "realtime-fifo"
+    if fifo:
+        try:
+            check_rt_priority(10)
+        except UsageError:
+            pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+        mode = "realtime"
     config = _scenario(tmp_path, duration=14.0)
-    rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0))
-    # Realtime on a loaded host: the Case-2 loop diverges beyond ~0.1 s of odometry-to-torque latency unless
-    # the pose is predicted by it (bench/latency.py); the controllers do, by the latency the plant measured.
-    # A run whose latency outgrows that must fail as diverged, naming the robot; the hold, the ramp's start
-    # and the limits are checked either way.
-    diverged = mode == "realtime" and rc == ExitStatus.DIVERGED
+    rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0),
+                                        extra=("--control-rt-priority", "10") if fifo else ())
+    # Realtime on a loaded host at normal priority: the plant misses ticks and the Case-2 loop diverges beyond
+    # ~0.1 s of odometry-to-torque latency unless the pose is predicted by it (bench/latency.py); the
+    # controllers do, by the latency the plant measured. A run whose latency outgrows that must fail as
+    # diverged, naming the robot; the hold, the ramp's start and the limits are checked either way. Under
+    # SCHED_FIFO the loop keeps its ticks: no divergence is allowed.
+    diverged = mode == "realtime" and not fifo and rc == ExitStatus.DIVERGED
     if diverged:
         assert "Task-2 error" in out and "exceeds tvf.max_error_m" in out, out[-3000:]
     else:

@@ -99,10 +99,12 @@ def test_a_process_starts_under_its_realtime_priority(tmp_path):
     import os
     import sys
 
-    from uav_ugv_formation.cli.run_host import _may_use_rt_priority
+    from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
     from uav_ugv_formation.supervisor.procs import Proc
 
-    if not _may_use_rt_priority(7):
+    try:
+        check_rt_priority(7)
+    except UsageError:
         pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
     probe = "import os; print(os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority)"
     for prio, expect in ((7, "True 7"), (0, "False 0")):

@@ -23,6 +23,7 @@ from uav_ugv_formation.cli import run_scenario
 from uav_ugv_formation.core.scenario import load_scenario
 from uav_ugv_formation.ros import topics
 from uav_ugv_formation.ros.recorder_gate import GateState
+from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
 from uav_ugv_formation.supervisor.plan import make_plan, robot_endpoints
 from uav_ugv_formation.supervisor.procs import Proc, stop_in_order
 from uav_ugv_formation.supervisor.watch import ProgressWatch, Watched
@@ -293,3 +294,26 @@ def test_the_view_stops_first(tmp_path):
     order, procs = _stopped_in_order(tmp_path, ["recorder", "graph", "view"])
     assert order == ["view", "graph", "recorder"]
     assert all(p.max_rss_kib and p.max_rss_kib > 1000 for p in procs)     # ru_maxrss of each, KiB
+
+
+def test_control_rt_priority_puts_the_control_loop_under_sched_fifo(tmp_path):
+    """--control-rt-priority N (realtime): every graph process but the visualizer alone starts under SCHED_FIFO at
+    N; the recorder does not. Lockstep and bad values are refused naming the option; 0 is off."""
+    try:
+        check_rt_priority(10)
+    except UsageError:
+        pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+    _, _, plan = _sim_plan(tmp_path / "rt", "--mode", "realtime", "--compose", "none", "--control-rt-priority", "10")
+    prio = {p.label: p.rt_priority for p in plan.procs}
+    assert prio["recorder"] == 0 and prio["formation_visualizer"] == 0, prio
+    control = {k: v for k, v in prio.items() if k not in ("recorder", "formation_visualizer")}
+    assert {"ugv_plant", "quadrotor_leader", "efd_shape_broadcaster"} <= set(control), prio
+    assert set(control.values()) == {10}, prio
+    _, _, plan = _sim_plan(tmp_path / "off", "--mode", "realtime", "--compose", "none")
+    assert all(p.rt_priority == 0 for p in plan.procs)
+    for args in (["--control-rt-priority", "10"], ["--mode", "realtime", "--control-rt-priority", "100"],
+                 ["--mode", "realtime", "--control-rt-priority", "x"]):
+        with pytest.raises((UsageError, SystemExit)) as exc:
+            run_scenario.parse_args([str(CASE2), *args])
+        if exc.type is UsageError:
+            assert "--control-rt-priority" in str(exc.value)

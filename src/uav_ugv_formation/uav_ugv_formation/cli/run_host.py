@@ -88,7 +88,8 @@ from ..core.enums import Mode
 from ..supervisor.ground import LOST_S
 from ..supervisor.hosts import GROUND, hosts_of, make_host_plan
 from ..supervisor.plan import scripts_dir
-from ..supervisor.options import Options, UsageError, _node_name, _Parser, _positive, begin
+from ..supervisor.options import (Options, UsageError, _node_name, _Parser, _positive, begin, check_rt_priority,
+                                  rt_priority)
 from ..supervisor.run import run_dir, run_plan
 
 PROG = "run_host.sh"
@@ -108,17 +109,6 @@ class HostOptions(Options):
     resume: Optional[Path] = None
     join_s: float = 60.0
     ground_lost_s: float = LOST_S
-    control_rt_priority: int = 0
-
-
-def _rt_priority(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = None
-    if n is None or not 0 <= n <= 99:
-        raise argparse.ArgumentTypeError(f"--control-rt-priority takes an integer 0..99 (0: off), got {text!r}")
-    return n
 
 
 def _endpoint(opt: str):
@@ -153,7 +143,7 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
     ap.add_argument("--fastdds-profile", default="")
     ap.add_argument("--resume", default="")
     ap.add_argument("--allow-publisher", action="append", default=[], type=_node_name)
-    ap.add_argument("--control-rt-priority", type=_rt_priority, default=0)
+    ap.add_argument("--control-rt-priority", type=rt_priority, default=0)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", SILENCE_S), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0), ("--join-s", 60.0), ("--ground-lost-s", LOST_S)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -175,9 +165,8 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
         raise UsageError(f"--resume: no such state file {a.resume!r}")
     if a.fastdds_profile and not Path(a.fastdds_profile).is_file():
         raise UsageError(f"--fastdds-profile: no such file {a.fastdds_profile!r}")
-    if a.control_rt_priority and not _may_use_rt_priority(a.control_rt_priority):
-        raise UsageError(f"--control-rt-priority {a.control_rt_priority}: SCHED_FIFO needs root, CAP_SYS_NICE or "
-                         f"an RLIMIT_RTPRIO of at least {a.control_rt_priority}")
+    if a.control_rt_priority:
+        check_rt_priority(a.control_rt_priority)
     return HostOptions(config=config.resolve(), case=int(a.case) if a.case else None,
                        out=Path(a.out) if a.out else None, mode=Mode.REALTIME, compose=a.compose,
                        record=not a.no_record, quiet=a.quiet, stall_s=a.stall_s, silence_s=a.silence_s,
@@ -187,20 +176,6 @@ def parse_args(argv: Sequence[str]) -> HostOptions:
                        resume=Path(a.resume).resolve() if a.resume else None, join_s=a.join_s,
                        ground_lost_s=a.ground_lost_s, control_rt_priority=a.control_rt_priority,
                        allow_publishers=tuple(a.allow_publisher), viz="none")     # no 3-D view across hosts
-
-
-def _may_use_rt_priority(n: int) -> bool:
-    """Whether this process may run children under SCHED_FIFO at priority ``n``: root, CAP_SYS_NICE (bit 23 of
-    its effective capabilities, /proc/self/status) or RLIMIT_RTPRIO >= n."""
-    import resource
-
-    if os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= n:
-        return True
-    try:
-        eff = next(ln for ln in Path("/proc/self/status").read_text().splitlines() if ln.startswith("CapEff:"))
-        return bool(int(eff.split()[1], 16) >> 23 & 1)
-    except (OSError, StopIteration, ValueError):
-        return False
 
 
 def network_env(opts: HostOptions, env: dict[str, str]) -> dict[str, Optional[str]]:

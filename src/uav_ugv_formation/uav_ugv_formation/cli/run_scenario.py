@@ -4,7 +4,7 @@
                             [--compose auto|none|robot|all] [--no-record] [--quiet]
                             [--stall-s S] [--silence-s S] [--startup-s S] [--exit-s S] [--kill-after-s S]
                             [--robots sim|rest-emulator|rest] [--hosts H1[:P1],H2,...] [--base-port P]
-                            [--sid-file FILE] [--allow-publisher NODE ...]
+                            [--sid-file FILE] [--allow-publisher NODE ...] [--control-rt-priority N]
                             [--viz all|tf|none] [--foxglove [--foxglove-host H] [--foxglove-port P]]
 
 Starts the recorder (every topic of the graph into DIR/bag, rosbag2/MCAP), then

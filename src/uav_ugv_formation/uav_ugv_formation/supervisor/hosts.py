@@ -54,7 +54,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import ground
-from .plan import Plan, _run_exe, _str_list, scripts_dir
+from .plan import Plan, _run_exe, _str_list, apply_rt_priority, scripts_dir
 from .procs import Proc
 from .watch import Watched
 
@@ -146,7 +146,7 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
         writers = {topics.LEADER_STATE: "/quadrotor_leader", topics.FORMATION_SHAPE: "/efd_shape_broadcaster",
                    topics.FORMATION_PHASE: "/efd_shape_broadcaster"}
         own = {"/recorder", "/quadrotor_leader", "/efd_shape_broadcaster"}
-        _realtime(procs, opts.control_rt_priority)
+        apply_rt_priority(procs, opts.control_rt_priority)
         return Plan(procs, watched, writers, summary, out / "bag" if opts.record else None, host=GROUND,
                     estop_robots=tuple(sc.robot_names), own_nodes=frozenset(own), dupe_persist_s=DUPE_PERSIST_S)
 
@@ -187,18 +187,11 @@ def make_host_plan(opts: "HostOptions", sc: Any, out: Path) -> Plan:
     # the end of the run when phase DONE never comes (supervisor/ground.py); a resumed host's Task 2 counts
     # from the switch its dead run heard (its DIR/ground.json, beside the state it resumes from)
     tvf = ground.load(opts.resume.parent / "ground.json") if opts.resume is not None else None
-    _realtime(procs, opts.control_rt_priority)
+    apply_rt_priority(procs, opts.control_rt_priority)
     watch = ground.GroundWatch(task2_s=float(sc.tvf_duration_s), lost_s=opts.ground_lost_s, tvf_unix_s=tvf)
     return Plan(procs, watched, writers, None, out / "bag" if opts.record else None, host=r, estop_robots=(r,),
                 own_nodes=frozenset({*nodes, f"/{r}/recorder"}), dupe_persist_s=DUPE_PERSIST_S, end_on_clean_exit=True,
                 ground=watch, ground_file=out / "ground.json")
-
-
-def _realtime(procs: list[Proc], priority: int) -> None:
-    """``--control-rt-priority``: the graph's processes (the control loop, the leader) under SCHED_FIFO."""
-    for p in procs:
-        if p.role == "graph":
-            p.rt_priority = priority
 
 
 def _discovery_server(scripts: Path, host: str, port: str) -> list[str]:

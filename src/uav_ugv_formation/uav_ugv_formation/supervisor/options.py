@@ -58,6 +58,7 @@ class Options:
     foxglove_port: int = 8765
     allow_publishers: tuple[str, ...] = ()       # --allow-publisher: nodes whose extra publishers are no fault
     endpoints: list[tuple[str, int]] = field(default_factory=list)    # with --robots: (host, port) per robot
+    control_rt_priority: int = 0   # --control-rt-priority: the graph's processes under SCHED_FIFO (0: off)
 
 
 def parse_args(argv: Sequence[str]) -> Options:
@@ -79,6 +80,7 @@ def parse_args(argv: Sequence[str]) -> Options:
     ap.add_argument("--foxglove", action="store_true")
     ap.add_argument("--foxglove-host", default=None)
     ap.add_argument("--foxglove-port", type=_any_port, default=None)
+    ap.add_argument("--control-rt-priority", type=rt_priority, default=0)
     for opt, default in (("--stall-s", 4.0), ("--silence-s", 6.0), ("--startup-s", 120.0), ("--exit-s", 30.0),
                          ("--kill-after-s", 5.0)):
         ap.add_argument(opt, type=_positive(opt), default=default)
@@ -97,12 +99,46 @@ def parse_args(argv: Sequence[str]) -> Options:
     if a.foxglove_host is not None and not a.foxglove_host.strip():
         raise UsageError("--foxglove-host: empty host")
     mode = Mode(a.mode) if a.mode else (Mode.LOCKSTEP if a.robots == RobotsKind.SIM else Mode.REALTIME)
+    if a.control_rt_priority:
+        if mode != Mode.REALTIME:
+            raise UsageError("--control-rt-priority: realtime mode only (a lockstep graph runs flat out: under "
+                             "SCHED_FIFO it would starve the rest of the machine)")
+        check_rt_priority(a.control_rt_priority)
     return Options(config.resolve(), int(a.case) if a.case else None, Path(a.out) if a.out else None, mode,
                    a.compose, not a.no_record, a.quiet, a.stall_s, a.silence_s, a.startup_s, a.exit_s,
                    a.kill_after_s, RobotsKind(a.robots), a.hosts, a.base_port,
                    str(Path(a.sid_file).resolve()) if a.sid_file else "", viz, a.foxglove,
                    a.foxglove_host or "127.0.0.1", 8765 if a.foxglove_port is None else a.foxglove_port,
-                   allow_publishers=tuple(a.allow_publisher))
+                   allow_publishers=tuple(a.allow_publisher), control_rt_priority=a.control_rt_priority)
+
+
+def rt_priority(text: str) -> int:
+    """``--control-rt-priority N``: 0 (off) or a SCHED_FIFO priority 1..99."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or not 0 <= n <= 99:
+        raise argparse.ArgumentTypeError(f"--control-rt-priority takes an integer 0..99 (0: off), got {text!r}")
+    return n
+
+
+def check_rt_priority(n: int) -> None:
+    """UsageError unless this process may start children under SCHED_FIFO at priority ``n``: root, CAP_SYS_NICE
+    (bit 23 of its effective capabilities, /proc/self/status) or RLIMIT_RTPRIO >= n."""
+    import os
+    import resource
+
+    if os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= n:
+        return
+    try:
+        eff = next(ln for ln in Path("/proc/self/status").read_text().splitlines() if ln.startswith("CapEff:"))
+        if int(eff.split()[1], 16) >> 23 & 1:
+            return
+    except (OSError, StopIteration, ValueError):
+        pass
+    raise UsageError(f"--control-rt-priority {n}: SCHED_FIFO needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of "
+                     f"at least {n}")
 
 
 def _node_name(text: str) -> str:

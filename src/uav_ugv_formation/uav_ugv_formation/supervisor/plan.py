@@ -169,7 +169,9 @@ def _foxglove(opts: Options, sc: Any, scripts: Path, logs: Path, recorded: Optio
 def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
     """The processes of the run: the simulated graph, or (``--robots``) the graph on Robotino bridges."""
     if opts.robots != RobotsKind.SIM:
-        return _bridge_plan(opts, sc, out)
+        plan = _bridge_plan(opts, sc, out)
+        apply_rt_priority(plan.procs, opts.control_rt_priority)
+        return plan
     from ..ros import topics
 
     scripts = scripts_dir()
@@ -210,7 +212,21 @@ def make_plan(opts: Options, sc: Any, out: Path) -> Plan:
                         topics.robot_topic(r, topics.TRACKING): f"/{r}/formation_controller",
                         topics.robot_topic(r, topics.WHEEL_TORQUES): f"/{r}/torque_controller"})
     assert set(writers) == set(topics.graph_topics(robots, viz=viz)) | {topics.FORMATION_PHASE}
+    apply_rt_priority(procs, opts.control_rt_priority)
     return Plan(procs, watched, writers, summary, bag, view=view)
+
+
+def apply_rt_priority(procs: list[Proc], priority: int) -> None:
+    """``--control-rt-priority``: the graph's processes (plant or bridge, controllers, torque loops, leader,
+    broadcaster) start under SCHED_FIFO at ``priority``; not the recorder, the supervisor, a live view, or a
+    process of the visualizer alone (its zero-set and marker work would hold a core from the control loop).
+    Why: at load 9-13 on 2 cores a realtime plant at normal priority missed 13-19 % of its 20 ms ticks (gaps up
+    to 0.66 s) and a 50 Hz probe 3.8 % by more than 10 ms; under SCHED_FIFO none (docs/multihost.md)."""
+    if not priority:
+        return
+    for p in procs:
+        if p.role == "graph" and tuple(p.nodes) != ("/formation_visualizer",):
+            p.rt_priority = priority
 
 
 def _bridge_plan(opts: Options, sc: Any, out: Path) -> Plan:
