@@ -56,6 +56,16 @@ tf2_msgs_provider() {
     return 0
 }
 
+# exec_supervisor MODULE ARGS...: the thin wrappers' body (run_scenario.sh, run_host.sh): the venv and
+# install, UAV_ROOT for the supervisor, then exec (Ctrl-C and SIGTERM reach the supervisor itself)
+exec_supervisor() {
+    local module="$1"
+    shift
+    uav_activate
+    export UAV_ROOT
+    exec python -m "$module" "$@"
+}
+
 run_exe() {
     local pkg="$1" exe="$2"
     shift 2

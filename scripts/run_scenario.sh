@@ -12,6 +12,4 @@
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 source "$HERE/_common.sh"
-uav_activate
-export UAV_ROOT
-exec python -m uav_ugv_formation.cli.run_scenario "$@"
+exec_supervisor uav_ugv_formation.cli.run_scenario "$@"
