@@ -311,6 +311,9 @@ def test_control_rt_priority_puts_the_control_loop_under_sched_fifo(tmp_path):
     assert set(control.values()) == {10}, prio
     _, _, plan = _sim_plan(tmp_path / "off", "--mode", "realtime", "--compose", "none")
     assert all(p.rt_priority == 0 for p in plan.procs)
+    _, _, plan = _plan(tmp_path / "bridges", "--robots", "rest-emulator", "--control-rt-priority", "5")
+    prio = {p.role: {q.rt_priority for q in plan.procs if q.role == p.role} for p in plan.procs}
+    assert prio["bridge"] == {5} and prio["graph"] == {5} and prio["recorder"] == {0} and prio["robots"] == {0}, prio
     for args in (["--control-rt-priority", "10"], ["--mode", "realtime", "--control-rt-priority", "100"],
                  ["--mode", "realtime", "--control-rt-priority", "x"]):
         with pytest.raises((UsageError, SystemExit)) as exc:

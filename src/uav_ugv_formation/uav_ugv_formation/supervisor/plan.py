@@ -225,7 +225,7 @@ def apply_rt_priority(procs: list[Proc], priority: int) -> None:
     if not priority:
         return
     for p in procs:
-        if p.role == "graph" and tuple(p.nodes) != ("/formation_visualizer",):
+        if p.role in ("graph", "bridge") and tuple(p.nodes) != ("/formation_visualizer",):
             p.rt_priority = priority
 
 
