@@ -288,32 +288,31 @@ def run_many(factories: list[Callable[[], SpunNode]], argv: Optional[list[str]] 
     executor: Optional[LeanExecutor] = None
     bus = intra.activate() if len(factories) > 1 else None
     bad_input: Optional[int] = None      # 2: a node could not be built (the teardown exits with it too)
+
+    def refuse(line: str) -> int:
+        nonlocal bad_input
+        print(f"{_prog()}: {line}", file=sys.stderr)
+        bad_input = int(ExitStatus.BAD_INPUT)
+        return bad_input
+
     try:
         try:
             for factory in factories:
                 nodes.append(factory())
         except ScenarioError as exc:
             kind = "bad parameter" if exc.key in _PARAMETERS else "bad scenario"
-            print(f"{_prog()}: {kind}: {exc}", file=sys.stderr)
-            bad_input = 2
-            return bad_input
+            return refuse(f"{kind}: {exc}")
         except bad_parameter as exc:        # a node's own parameter errors (the Robotino bridge: any)
-            print(f"{_prog()}: bad parameter: {exc}", file=sys.stderr)
-            bad_input = 2
-            return bad_input
+            return refuse(f"bad parameter: {exc}")
         except ValueError as exc:           # e.g. ros.intra: one topic published with two types
-            print(f"{_prog()}: {exc}", file=sys.stderr)
-            bad_input = 2
-            return bad_input
+            return refuse(str(exc))
         finally:
             intra.deactivate()
         if bus is not None:
             try:
                 routes = bus.resolve()
             except ValueError as exc:       # one topic, two types (a remap gone wrong): name it, exit 2
-                print(f"{_prog()}: {exc}", file=sys.stderr)
-                bad_input = 2
-                return bad_input
+                return refuse(str(exc))
             nodes[0].get_logger().info(f"{len(nodes)} nodes in one process: {routes['intra']} subscriptions "
                                        f"intra-process, {routes['dds']} over DDS")
         executor = LeanExecutor(intra=bus)
