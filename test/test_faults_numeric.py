@@ -14,6 +14,7 @@ No timing is asserted; waits are on conditions with generous timeouts.
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 import os
@@ -261,9 +262,13 @@ def _ns(m) -> int:
 
 class NanOdometry:
     """Publishes NaN odometry on /ugv1/odom for ``duration_s`` of simulated time, on every /clock, once the
-    Task-2 time of /formation/shape reaches ``from_task_s``; stamped with that /clock."""
+    Task-2 time of /formation/shape reaches ``from_task_s``; stamped with that /clock.
 
-    def __init__(self, node, from_task_s: float = 3.0, duration_s: float = 2.0) -> None:
+    With ``count``, it stops after ``count`` messages instead: the lockstep graph does not wait for this (test)
+    process, so a test process stalled for a second under load would miss a simulated-time window whole
+    (40 of 100 sent once, in CI), but it answers ``count`` of the clocks that follow."""
+
+    def __init__(self, node, from_task_s: float = 3.0, duration_s: float = 2.0, count: int | None = None) -> None:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from uav_ugv_msgs.msg import FormationShape
@@ -275,6 +280,7 @@ class NanOdometry:
         self.start_ns = None
         self.duration_ns = int(duration_s * 1e9)
         self.from_task = from_task_s
+        self.count = count
         self.sent: list[int] = []
         node.create_subscription(FormationShape, "/formation/shape", self.on_shape, CONTROL_QOS)
         node.create_subscription(Clock, "/clock", self.on_clock, CLOCK_QOS)
@@ -286,7 +292,11 @@ class NanOdometry:
 
     def on_clock(self, m) -> None:
         now = m.clock.sec * 10 ** 9 + m.clock.nanosec
-        if not self.armed or (self.start_ns is not None and now - self.start_ns > self.duration_ns):
+        if not self.armed:
+            return
+        if self.count is not None and len(self.sent) >= self.count:
+            return
+        if self.count is None and self.start_ns is not None and now - self.start_ns > self.duration_ns:
             return
         self.start_ns = now if self.start_ns is None else self.start_ns
         o = self.Odometry()
@@ -339,11 +349,11 @@ def _summary(tmp_path) -> dict:
 
 def test_nan_odometry_lockstep_is_filtered_and_the_run_equals_the_batch(tmp_path):
     config = _scenario(tmp_path, duration=8.0)
-    rc, out, probe, inj = _run_with_probe(tmp_path, config, "lockstep", inject=NanOdometry)
+    rc, out, probe, inj = _run_with_probe(tmp_path, config, "lockstep", inject=functools.partial(NanOdometry, count=100))
     assert rc == 0, out[-3000:]
-    # 2 s of simulated time at dt = 0.02 s: the injector answers the /clock it receives, and the test process
-    # (also the probe of every topic) misses some (83 of 100 once): judged by its span, not its count
-    assert len(inj.sent) >= 20 and inj.sent[-1] - inj.sent[0] >= 1_500_000_000, inj.sent
+    # 100 NaN messages (2 s of steps at dt = 0.02 s), one per /clock the injector receives from Task-2 time 3 s on;
+    # the run goes 5 s (250 steps) past that, so all 100 are sent unless this process starves for most of them
+    assert len(inj.sent) == 100, inj.sent
     assert nonfinite_messages(probe) == []
     # every NaN odometry was refused; the plant's own (usable) odometry of each step was used: batch numbers
     batch = simulate(load_scenario(config)).summary()

@@ -20,7 +20,8 @@ import time
 import pytest
 import yaml
 
-from graph_util import SCRIPTS, graph_env, require_graph, stop
+from fault_util import ProbeNode
+from graph_util import SCRIPTS, graph_env, require_graph, stop, wait_for
 from test_visualizer import _short
 
 from uav_ugv_formation.bag import typestore as ts
@@ -72,6 +73,8 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
         channels: dict[str, dict] = {}
         subscribed: dict[int, str] = {}
         got: dict[str, list] = {t: [] for t in WANT}
+        statuses: list[dict] = []
+        retries = 0
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline and min(len(v) for v in got.values()) < 20:
             try:
@@ -90,6 +93,15 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
                         subs = [{"id": 100 + ch["id"], "channelId": ch["id"]} for ch in new]
                         ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
                         subscribed.update({100 + ch["id"]: ch["topic"] for ch in new})
+                elif op["op"] == "status":
+                    statuses.append(op)
+                    # the SDK refused a subscription to a channel it had advertised ("Unknown channel ID", seen
+                    # once in 13 runs, at start-up): subscribe again, as a client retries a refused request
+                    refused = re.fullmatch(r"Unknown channel ID: (\d+)", op.get("message", ""))
+                    if refused and retries < 3 and 100 + int(refused[1]) in subscribed:
+                        retries += 1
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                            {"id": 100 + int(refused[1]), "channelId": int(refused[1])}]}))
             elif opcode == websocket.ABNF.OPCODE_BINARY:
                 assert frame[0] == 0x01                                   # MessageData
                 sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
@@ -103,7 +115,9 @@ def test_live_messages_over_the_foxglove_protocol(tmp_path):
             except subprocess.TimeoutExpired:
                 stop(proc)
     assert proc.returncode == 0, "".join(lines)
-    assert min(len(v) for v in got.values()) >= 20, {t: len(v) for t, v in got.items()}
+    assert min(len(v) for v in got.values()) >= 20, ({t: len(v) for t, v in got.items()}, statuses)
+    if retries:
+        print(f"\nfoxglove: {retries} subscription(s) refused as unknown channel and retried: {statuses}")
     for topic, typ in WANT.items():       # the bag's schema: the same layout works live and on a bag
         ch = channels[topic]
         assert (ch["encoding"], ch["schemaName"], ch["schemaEncoding"]) == ("cdr", typ, "ros2msg")
@@ -152,6 +166,79 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
     counts = json.loads((out / "counts.json").read_text())
     assert all(c["published"] == c["recorded"] for c in counts.values())     # nothing recorded was lost
     assert (out / "summary.json").exists()
+
+
+class _StaticFrames(ProbeNode):
+    """Two latched /tf_static publishers in this test process, as a graph with a second static-frame source has:
+    ``first`` sends frames a and b, then both again with b moved (as tf2's StaticTransformBroadcaster resends its
+    whole set: a depth-1 writer keeps its last sample only); ``second`` sends frame c."""
+
+    def setup(self) -> None:
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+        from uav_ugv_formation.nodes.formation_visualizer import TF_STATIC_QOS
+
+        def tf(child: str, x: float) -> TransformStamped:
+            t = TransformStamped()
+            t.header.frame_id, t.child_frame_id = "map", child
+            t.transform.translation.x, t.transform.rotation.w = x, 1.0
+            return t
+
+        first = self.node.create_publisher(TFMessage, "/tf_static", TF_STATIC_QOS)
+        second = self.node.create_publisher(TFMessage, "/tf_static", TF_STATIC_QOS)
+        first.publish(TFMessage(transforms=[tf("a", 1.0), tf("b", 2.0)]))
+        first.publish(TFMessage(transforms=[tf("a", 1.0), tf("b", 3.0)]))
+        second.publish(TFMessage(transforms=[tf("c", 4.0)]))
+        self.pubs = (first, second)
+
+
+def test_a_client_that_subscribes_after_the_latched_samples_came_gets_them(tmp_path):
+    """The bridge's reader takes the latched /tf_static samples when it matches their writers, before any client
+    is there (waited for: the bridge's log says it holds the three frames of both writers). A client that subscribes then
+    still gets the static frames, the newest of each child frame over both writers, in one TFMessage, and the
+    same again on a second subscription (a second client)."""
+    import websocket
+
+    env = graph_env()
+    port = _free_port()
+    frames = _StaticFrames(env, "static_frames")
+    log = tmp_path / "bridge.log"
+    with open(log, "w") as out:
+        bridge = subprocess.Popen([str(SCRIPTS / "run_foxglove_bridge.sh"), "--scenario", str(_short(tmp_path)),
+                                   "-p", f"port:={port}", "-p", "topics:=['/tf_static']"],
+                                  stdout=out, stderr=subprocess.STDOUT, env=env)
+    got: list = []
+    try:
+        assert wait_for(lambda: "/tf_static: holding 3 static frames" in log.read_text()
+                        or bridge.poll() is not None, 120), log.read_text()
+        assert bridge.poll() is None, log.read_text()
+        for sub in (1, 2):                       # two clients, one after the other
+            ws = _connect(port, time.monotonic() + 60)
+            deadline = time.monotonic() + 60     # a bound on a failing test, not a timing claim
+            subscribed = False
+            n = len(got)
+            while len(got) == n and time.monotonic() < deadline:
+                try:
+                    opcode, frame = ws.recv_data()
+                except websocket.WebSocketTimeoutException:
+                    continue
+                if opcode == websocket.ABNF.OPCODE_TEXT and not subscribed:
+                    op = json.loads(frame)
+                    ch = next((c for c in op.get("channels", []) if c["topic"] == "/tf_static"), None)
+                    if op["op"] == "advertise" and ch is not None:
+                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": ch["id"]}]}))
+                        subscribed = True
+                elif opcode == websocket.ABNF.OPCODE_BINARY and struct.unpack_from("<I", frame, 1)[0] == sub:
+                    got.append(ts.deserialize("tf2_msgs/msg/TFMessage", bytes(frame[13:])))
+            ws.close()
+            assert len(got) == n + 1, (sub, subscribed, log.read_text())
+    finally:
+        stop(bridge)
+        frames.close()
+    for msg in got:
+        assert sorted((t.child_frame_id, t.transform.translation.x) for t in msg.transforms) == \
+            [("a", 1.0), ("b", 3.0), ("c", 4.0)]
+    assert "re-sent 2 latched states" in log.read_text(), log.read_text()
 
 
 def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
