@@ -22,3 +22,11 @@ def emulator():
     yield make
     for e in emus:
         e.stop()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Remove the Fast DDS shared-memory files that the tests' killed processes left (ros/shm.py), one line."""
+    from uav_ugv_formation.ros.shm import clean_zombies
+    cleaned = clean_zombies()
+    if cleaned is not None and cleaned.segments + cleaned.ports:
+        terminalreporter.write_line(f"[shm] {cleaned.line()}")

@@ -14,6 +14,7 @@ from typing import Any, Optional
 
 from ..core.status import ExitStatus, most_severe, summary_verdict
 from ..ros.recorder_gate import write_published
+from ..ros.shm import clean_zombies
 from ..ros.teardown import bounded_teardown
 from .plan import Plan
 from .procs import Proc, describe_exit, node_status, pids_running_node, stop_in_order
@@ -381,7 +382,8 @@ def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
     ``kill -USR1`` the supervisor's pid: every thread's Python stack on its stderr (faulthandler), the run going
     on; for a supervisor that does not exit (the test bed sends it before stopping a host still running).
     The verdict (``run.json``, the exit status) is made before the supervisor's own ROS node is torn down, and
-    that teardown is bounded (:func:`close_bounded`).
+    that teardown is bounded (:func:`close_bounded`). Last, the zombie Fast DDS shared-memory files that the
+    killed or cut-short processes left are removed (:func:`ros.shm.clean_zombies`; one line when there were any).
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     sup = Supervisor(opts, sc, out, plan)
@@ -405,6 +407,9 @@ def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
         raise
     status = finish(sup)
     close_bounded(sup, status, out / "run.json")
+    cleaned = clean_zombies()         # what killed or cut-short processes left in /dev/shm (ros/shm.py)
+    if cleaned is not None and cleaned.segments + cleaned.ports and not opts.quiet:
+        sup.say(f"[run] {cleaned.line()}")
     return status
 
 
