@@ -168,6 +168,33 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
     assert (out / "summary.json").exists()
 
 
+def test_the_held_static_frames_are_the_newest_per_child_frame_and_the_phase_its_last_sample():
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from tf2_msgs.msg import TFMessage
+    from uav_ugv_formation.nodes.foxglove_bridge import LatchedState
+
+    def tf(*frames) -> bytes:
+        ts_ = []
+        for child, x in frames:
+            t = TransformStamped()
+            t.header.frame_id, t.child_frame_id = "map", child
+            t.transform.translation.x = x
+            ts_.append(t)
+        return serialize_message(TFMessage(transforms=ts_))
+
+    held = LatchedState()
+    assert held.get("/tf_static") is None
+    assert held.hold("/tf_static", tf(("a", 1.0), ("b", 2.0))) is True
+    assert held.hold("/tf_static", tf(("b", 3.0))) is False            # no new frame: b moved
+    assert held.hold("/tf_static", tf(("c", 4.0))) is True
+    merged = deserialize_message(held.get("/tf_static"), TFMessage)
+    assert sorted((t.child_frame_id, t.transform.translation.x) for t in merged.transforms) == \
+        [("a", 1.0), ("b", 3.0), ("c", 4.0)]
+    assert held.hold("/formation/phase", b"one") is True and held.hold("/formation/phase", b"two") is False
+    assert held.get("/formation/phase") == b"two"
+
+
 class _StaticFrames(ProbeNode):
     """Two latched /tf_static publishers in this test process, as a graph with a second static-frame source has:
     ``first`` sends frames a and b, then both again with b moved (as tf2's StaticTransformBroadcaster resends its
