@@ -13,4 +13,5 @@ export UAV_UGV_REQUIRE_ROS=1
 for a in "$@"; do
   if [[ "$a" != -* && -e "${a%%::*}" ]]; then exec python -m pytest -q "$@"; fi
 done
-exec python -m pytest test/ -q "$@"
+# the 15 slowest tests are listed at the end: where the CI time goes
+exec python -m pytest test/ -q --durations=15 "$@"
