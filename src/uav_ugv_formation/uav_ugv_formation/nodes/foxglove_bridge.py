@@ -95,14 +95,14 @@ class LatchedState:
         return self.samples.get(topic)
 
 
-def _listener(pending: "queue.SimpleQueue[Any]") -> Any:
+def _listener(pending: "queue.SimpleQueue[tuple[str, int]]") -> Any:
     """A ``foxglove.websocket.ServerListener`` (the protocol's no-op defaults for every other event) that queues
-    the topic a client subscribed to; it runs on the server's thread."""
+    the topic a client subscribed to, with no tick waited yet; it runs on the server's thread."""
     from foxglove.websocket import ServerListener
 
     class Subscribed(ServerListener):
         def on_subscribe(self, client: Any, channel: Any) -> None:
-            pending.put(str(channel.topic))
+            pending.put((str(channel.topic), 0))
 
     return Subscribed()
 
@@ -122,7 +122,7 @@ class FoxgloveBridge(GraphNode):
         self.wanted = {t: graph.get(t, "") for t in wanted} if wanted else graph
         self.foxglove = foxglove
         self.latched = LatchedState()
-        self.subscribed: "queue.SimpleQueue[Any]" = queue.SimpleQueue()     # topics, or (topic, ticks waited)
+        self.subscribed: "queue.SimpleQueue[tuple[str, int]]" = queue.SimpleQueue()    # (topic, ticks waited)
         try:
             self.server = foxglove.start_server(name=f"uav_ugv_formation {self.sc.name}", host=host, port=port,
                                                 server_listener=_listener(self.subscribed))
@@ -148,10 +148,9 @@ class FoxgloveBridge(GraphNode):
         waiting: list[tuple[str, int]] = []
         while True:
             try:
-                item = self.subscribed.get_nowait()
+                topic, tries = self.subscribed.get_nowait()
             except queue.Empty:
                 break
-            topic, tries = (item, 0) if isinstance(item, str) else item
             data, channel = self.latched.get(topic), self.channels.get(topic)
             if data is None or channel is None:
                 continue            # nothing held yet: the sample, when it comes, is forwarded live
