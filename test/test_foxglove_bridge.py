@@ -16,6 +16,7 @@ import struct
 import subprocess
 import threading
 import time
+from typing import Any, Optional
 
 import pytest
 import yaml
@@ -51,6 +52,39 @@ def _connect(port: int, deadline: float):
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.2)
+
+
+def _transform(child: str, x: float):
+    """A static transform map -> ``child`` at (x, 0, 0), no rotation."""
+    from geometry_msgs.msg import TransformStamped
+
+    t = TransformStamped()
+    t.header.frame_id, t.child_frame_id = "map", child
+    t.transform.translation.x, t.transform.rotation.w = x, 1.0
+    return t
+
+
+def _first_static(ws, sub: int, deadline: float) -> tuple[bool, Optional[Any]]:
+    """Subscribe (id ``sub``) to /tf_static once it is advertised, then read until its first message or
+    ``deadline`` (monotonic s): (subscribed, that TFMessage or None)."""
+    import websocket
+
+    subscribed = False
+    while time.monotonic() < deadline:
+        try:
+            opcode, frame = ws.recv_data()
+        except websocket.WebSocketTimeoutException:
+            continue
+        if opcode == websocket.ABNF.OPCODE_TEXT and not subscribed:
+            op = json.loads(frame)
+            ch = next((c for c in op["channels"] if c["topic"] == "/tf_static"), None) \
+                if op["op"] == "advertise" else None
+            if ch is not None:
+                ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": ch["id"]}]}))
+                subscribed = True
+        elif opcode == websocket.ABNF.OPCODE_BINARY and struct.unpack_from("<I", frame, 1)[0] == sub:
+            return True, ts.deserialize("tf2_msgs/msg/TFMessage", bytes(frame[13:]))
+    return subscribed, None
 
 
 def test_live_messages_over_the_foxglove_protocol(tmp_path):
@@ -169,19 +203,12 @@ def test_a_bridge_that_cannot_serve_fails_the_run_with_status_4(tmp_path):
 
 
 def test_the_held_static_frames_are_the_newest_per_child_frame_and_the_phase_its_last_sample():
-    from geometry_msgs.msg import TransformStamped
     from rclpy.serialization import deserialize_message, serialize_message
     from tf2_msgs.msg import TFMessage
     from uav_ugv_formation.nodes.foxglove_bridge import LatchedState
 
     def tf(*frames) -> bytes:
-        ts_ = []
-        for child, x in frames:
-            t = TransformStamped()
-            t.header.frame_id, t.child_frame_id = "map", child
-            t.transform.translation.x = x
-            ts_.append(t)
-        return serialize_message(TFMessage(transforms=ts_))
+        return serialize_message(TFMessage(transforms=[_transform(child, x) for child, x in frames]))
 
     held = LatchedState()
     assert held.get("/tf_static") is None
@@ -201,21 +228,14 @@ class _StaticFrames(ProbeNode):
     whole set: a depth-1 writer keeps its last sample only); ``second`` sends frame c."""
 
     def setup(self) -> None:
-        from geometry_msgs.msg import TransformStamped
         from tf2_msgs.msg import TFMessage
         from uav_ugv_formation.nodes.formation_visualizer import TF_STATIC_QOS
 
-        def tf(child: str, x: float) -> TransformStamped:
-            t = TransformStamped()
-            t.header.frame_id, t.child_frame_id = "map", child
-            t.transform.translation.x, t.transform.rotation.w = x, 1.0
-            return t
-
         first = self.node.create_publisher(TFMessage, "/tf_static", TF_STATIC_QOS)
         second = self.node.create_publisher(TFMessage, "/tf_static", TF_STATIC_QOS)
-        first.publish(TFMessage(transforms=[tf("a", 1.0), tf("b", 2.0)]))
-        first.publish(TFMessage(transforms=[tf("a", 1.0), tf("b", 3.0)]))
-        second.publish(TFMessage(transforms=[tf("c", 4.0)]))
+        first.publish(TFMessage(transforms=[_transform("a", 1.0), _transform("b", 2.0)]))
+        first.publish(TFMessage(transforms=[_transform("a", 1.0), _transform("b", 3.0)]))
+        second.publish(TFMessage(transforms=[_transform("c", 4.0)]))
         self.pubs = (first, second)
 
 
@@ -224,8 +244,6 @@ def test_a_client_that_subscribes_after_the_latched_samples_came_gets_them(tmp_p
     is there (waited for: the bridge's log says it holds the three frames of both writers). A client that subscribes then
     still gets the static frames, the newest of each child frame over both writers, in one TFMessage, and the
     same again on a second subscription (a second client)."""
-    import websocket
-
     env = graph_env()
     port = _free_port()
     frames = _StaticFrames(env, "static_frames")
@@ -241,24 +259,11 @@ def test_a_client_that_subscribes_after_the_latched_samples_came_gets_them(tmp_p
         assert bridge.poll() is None, log.read_text()
         for sub in (1, 2):                       # two clients, one after the other
             ws = _connect(port, time.monotonic() + 60)
-            deadline = time.monotonic() + 60     # a bound on a failing test, not a timing claim
-            subscribed = False
-            n = len(got)
-            while len(got) == n and time.monotonic() < deadline:
-                try:
-                    opcode, frame = ws.recv_data()
-                except websocket.WebSocketTimeoutException:
-                    continue
-                if opcode == websocket.ABNF.OPCODE_TEXT and not subscribed:
-                    op = json.loads(frame)
-                    ch = next((c for c in op.get("channels", []) if c["topic"] == "/tf_static"), None)
-                    if op["op"] == "advertise" and ch is not None:
-                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": ch["id"]}]}))
-                        subscribed = True
-                elif opcode == websocket.ABNF.OPCODE_BINARY and struct.unpack_from("<I", frame, 1)[0] == sub:
-                    got.append(ts.deserialize("tf2_msgs/msg/TFMessage", bytes(frame[13:])))
+            # the deadline bounds a failing test, it is no timing claim
+            subscribed, msg = _first_static(ws, sub, time.monotonic() + 60)
             ws.close()
-            assert len(got) == n + 1, (sub, subscribed, log.read_text())
+            assert msg is not None, (sub, subscribed, log.read_text())
+            got.append(msg)
     finally:
         stop(bridge)
         frames.close()
@@ -272,8 +277,6 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     """--compose all, nothing recorded, the bridge started once the run is under way: /tf_static (sent at step 0,
     when no reader outside the process was matched, so not written to DDS) still reaches it. Realtime mode, so
     the run outlasts a bridge that starts slowly on a loaded machine."""
-    import websocket
-
     port = _free_port()
     env = graph_env()
     out = tmp_path / "run"
@@ -288,6 +291,7 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
     threading.Thread(target=lambda: [lines.append(line) for line in proc.stdout], daemon=True).start()
     bridge = None
     static = None
+    subscribed = False
     try:
         deadline = time.monotonic() + 240
         while not any(re.search(r"t = +[1-9][0-9.]* s", ln) for ln in lines) and time.monotonic() < deadline:
@@ -299,21 +303,7 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
                                   stdout=bridge_log, stderr=subprocess.STDOUT, env=env)
         ws = _connect(port, time.monotonic() + 120)
         assert proc.poll() is None, "the run ended before the bridge was up: " + "".join(lines[-3:])
-        sub = None
-        while static is None and time.monotonic() < deadline:
-            try:
-                opcode, frame = ws.recv_data()
-            except websocket.WebSocketTimeoutException:
-                continue
-            if opcode == websocket.ABNF.OPCODE_TEXT:
-                op = json.loads(frame)
-                if op["op"] == "advertise" and sub is None:
-                    ch = next((c for c in op["channels"] if c["topic"] == "/tf_static"), None)
-                    if ch is not None:
-                        sub = 7
-                        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": ch["id"]}]}))
-            elif opcode == websocket.ABNF.OPCODE_BINARY and struct.unpack_from("<I", frame, 1)[0] == sub:
-                static = ts.deserialize("tf2_msgs/msg/TFMessage", bytes(frame[13:]))
+        subscribed, static = _first_static(ws, 7, deadline)
         ws.close()
     finally:
         if bridge is not None:
@@ -322,6 +312,6 @@ def test_a_late_live_view_of_a_composed_graph_gets_the_static_frames(tmp_path):
         stop(proc, timeout=60)          # SIGINT: run_scenario stops the graph (130), or it had ended (0)
     assert proc.returncode in (0, 130), "".join(lines)
     assert static is not None, ("no /tf_static reached the live view; "
-                                f"{'subscribed' if sub is not None else 'never advertised'}; bridge log: "
+                                f"{'subscribed' if subscribed else 'never advertised'}; bridge log: "
                                 + (tmp_path / "bridge.log").read_text()[-3000:] + "\nrun: " + "".join(lines[-20:]))
     assert sorted(t.child_frame_id for t in static.transforms) == ["ugv1/odom", "ugv2/odom", "ugv3/odom"]
