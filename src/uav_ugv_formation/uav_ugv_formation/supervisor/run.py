@@ -424,7 +424,6 @@ def close_bounded(sup: "Supervisor", status: int, verdict: Path, limit_s: float 
     runs (nothing can be written once it is stuck); a teardown in time removes it again."""
     line = (f"the supervisor's own ROS node did not shut down within {limit_s:g} s (DDS teardown): exited "
             f"with the verdict made ({status})")
-    data = None
     try:
         data = json.loads(verdict.read_text())
         verdict.write_text(json.dumps({**data, "teardown": line}, indent=2) + "\n")
