@@ -314,8 +314,8 @@ from fault_util import INJECTED, Probe, graph, nonfinite_messages, pause, pid_of
 
 
 def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=900, extra=()):
-    """The graph of ``config`` in ``mode`` with a probe (and an injector); ``during(lines, probe)`` runs while
-    it goes. Returns (exit status, output, probe, injector)."""
+    """The graph of ``config`` in ``mode`` with a probe (and an injector); ``during(proc, lines, probe)`` runs
+    while it goes. Returns (exit status, output, probe, injector)."""
     require_graph()
     env = graph_env()
     robots = load_scenario(config).robot_names
@@ -326,7 +326,7 @@ def _run_with_probe(tmp_path, config, mode, inject=None, during=None, timeout=90
         allow = ("--allow-publisher", "/fault_probe") if inject else ()
         with graph(config, tmp_path / "run", env, "--mode", mode, *allow, *extra) as (proc, lines):
             if during is not None:
-                during(lines, probe)
+                during(proc, lines, probe)
             proc.wait(timeout)
             rc = proc.returncode
         wait_for(lambda: False, 1.0)                         # let the last messages reach the probe
@@ -426,10 +426,18 @@ def test_nan_odometry_realtime_commands_zero_through_the_fault(tmp_path):
 
 
 def _pause_leader(seconds: float, from_task_s: float = 3.0):
-    def during(lines, probe):
+    def during(proc, lines, probe):
         pid = pid_of(lines, "quadrotor_leader")
-        assert wait_for(lambda: any(m.phase == PHASE_TVF and m.task_time >= from_task_s
-                                    for m in probe.on("/formation/shape")[-5:]), 600), "Task 2 never came"
+        # Task 2 at from_task_s, or the run's end (it cannot come then: the output says why)
+        came = lambda: any(m.phase == PHASE_TVF and m.task_time >= from_task_s      # noqa: E731
+                           for m in probe.on("/formation/shape")[-5:])
+        wait_for(lambda: came() or proc.poll() is not None, 600)
+        if not came():
+            shapes = probe.on("/formation/shape")
+            last = (shapes[-1].phase, round(shapes[-1].task_time, 2)) if shapes else None
+            raise AssertionError(f"Task 2 at {from_task_s} s never came: the run's exit status {proc.poll()}, the "
+                                 f"probe got {probe.count()} messages, {len(shapes)} shapes (last phase, task "
+                                 f"time: {last}); the run's output:\n" + "".join(lines)[-4000:])
         pause(pid)
         try:
             time.sleep(seconds)         # the length of the fault itself, not a wait for a condition
