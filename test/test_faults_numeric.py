@@ -454,8 +454,8 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     if fifo:
         try:
             check_rt_priority(10)
-        except UsageError:
-            pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+        except UsageError as exc:
+            pytest.skip(str(exc))
         mode = "realtime"
     config = _scenario(tmp_path, duration=14.0)
     rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0),

@@ -104,8 +104,8 @@ def test_a_process_starts_under_its_realtime_priority(tmp_path):
 
     try:
         check_rt_priority(7)
-    except UsageError:
-        pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+    except UsageError as exc:
+        pytest.skip(str(exc))
     probe = "import os; print(os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority)"
     for prio, expect in ((7, "True 7"), (0, "False 0")):
         log = tmp_path / f"probe{prio}.log"

@@ -10,9 +10,11 @@ bridge is the one writer of ``/<r>/odom``. Bad option combinations: one line, ex
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import signal
+import subprocess
 import sys
 from pathlib import Path
 
@@ -301,8 +303,8 @@ def test_control_rt_priority_puts_the_control_loop_under_sched_fifo(tmp_path):
     N; the recorder does not. Lockstep and bad values are refused naming the option; 0 is off."""
     try:
         check_rt_priority(10)
-    except UsageError:
-        pytest.skip("SCHED_FIFO needs root, CAP_SYS_NICE or RLIMIT_RTPRIO")
+    except UsageError as exc:
+        pytest.skip(str(exc))
     _, _, plan = _sim_plan(tmp_path / "rt", "--mode", "realtime", "--compose", "none", "--control-rt-priority", "10")
     prio = {p.label: p.rt_priority for p in plan.procs}
     assert prio["recorder"] == 0 and prio["formation_visualizer"] == 0, prio
@@ -320,3 +322,50 @@ def test_control_rt_priority_puts_the_control_loop_under_sched_fifo(tmp_path):
             run_scenario.parse_args([str(CASE2), *args])
         if exc.type is UsageError:
             assert "--control-rt-priority" in str(exc.value)
+
+
+START_FAILS = """
+import sys
+from pathlib import Path
+from uav_ugv_formation.cli import run_scenario
+from uav_ugv_formation.core.scenario import load_scenario
+from uav_ugv_formation.supervisor.plan import make_plan
+from uav_ugv_formation.supervisor.run import run_dir, run_plan
+
+opts = run_scenario.parse_args([sys.argv[1], "--mode", "realtime", "--compose", "none"])
+sc = load_scenario(opts.config)
+out = run_dir("test", Path(sys.argv[2]), Path(sys.argv[2]), opts.record)
+plan = make_plan(opts, sc, out)
+broken = next(p for p in plan.procs if p.label == "quadrotor_leader")
+broken.argv = ["/nonexistent/quadrotor_leader", *broken.argv[1:]]
+started = [p for p in plan.procs[:plan.procs.index(broken)]]
+status = run_plan(opts, sc, out, plan)
+print("STARTED", " ".join(str(p.pid) for p in started))
+print("NOT STARTED", " ".join(p.label for p in plan.procs if p.popen is None))
+raise SystemExit(status)
+"""
+
+
+def test_a_process_that_cannot_start_is_a_node_failure_naming_it_and_the_started_ones_stop(tmp_path):
+    """A plan's process that cannot be started (here: its executable is missing; also SCHED_FIFO refused in the
+    child) is a fault like any other: one line naming it, exit 4, the processes already started stopped by
+    SIGINT, run.json written; no traceback, no process left behind."""
+    from graph_util import graph_env, require_graph
+
+    require_graph()
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-c", START_FAILS, str(CASE2), str(out)], capture_output=True, text=True,
+                       timeout=300, env=graph_env())
+    text = r.stdout + r.stderr
+    assert r.returncode == 4, text
+    assert "Traceback" not in text, text
+    assert "FAULT at t = 0.00 s: /quadrotor_leader: could not start ([Errno 2] No such file or directory: " \
+           "'/nonexistent/quadrotor_leader')" in text, text
+    verdict = json.loads((out / "run.json").read_text())
+    assert verdict["status"] == 4 and verdict["faults"][0]["node"] == "/quadrotor_leader", verdict
+    started = [int(x) for x in next(ln for ln in r.stdout.splitlines() if ln.startswith("STARTED")).split()[1:]]
+    assert started, r.stdout            # the recorder and the plant at least
+    for pid in started:
+        assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2], pid
+    assert "quadrotor_leader" in next(ln for ln in r.stdout.splitlines() if ln.startswith("NOT STARTED"))
+    assert verdict["killed"] == [], verdict           # stopped by SIGINT, none SIGKILLed

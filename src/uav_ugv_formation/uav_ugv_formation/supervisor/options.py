@@ -124,21 +124,32 @@ def rt_priority(text: str) -> int:
 
 
 def check_rt_priority(n: int) -> None:
-    """UsageError unless this process may start children under SCHED_FIFO at priority ``n``: root, CAP_SYS_NICE
-    (bit 23 of its effective capabilities, /proc/self/status) or RLIMIT_RTPRIO >= n."""
-    import os
-    import resource
+    """UsageError unless this process may start children under SCHED_FIFO at priority ``n``.
 
-    if os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= n:
-        return
-    try:
-        eff = next(ln for ln in Path("/proc/self/status").read_text().splitlines() if ln.startswith("CapEff:"))
-        if int(eff.split()[1], 16) >> 23 & 1:
-            return
-    except (OSError, StopIteration, ValueError):
-        pass
-    raise UsageError(f"--control-rt-priority {n}: SCHED_FIFO needs root, CAP_SYS_NICE or an RLIMIT_RTPRIO of "
-                     f"at least {n}")
+    Tried, not inferred from the rights: a short-lived thread of this process asks for SCHED_FIFO at ``n``
+    (``sched_setscheduler`` acts on the calling thread; the thread ends, nothing else changes). Root, CAP_SYS_NICE
+    or RLIMIT_RTPRIO are needed but not enough: a process in a cpu cgroup without a real-time budget
+    (``cpu.rt_runtime_us`` 0, as Docker's containers and systemd's slices have by default) is refused even as
+    root (EPERM); so is every child it would start."""
+    import os
+    import threading
+
+    refused: list[OSError] = []
+
+    def probe() -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(n))
+        except OSError as exc:
+            refused.append(exc)
+
+    t = threading.Thread(target=probe, name="rt-priority-probe")
+    t.start()
+    t.join()
+    if refused:
+        exc = refused[0]
+        raise UsageError(f"--control-rt-priority {n}: SCHED_FIFO refused here ({exc.strerror}): it needs root, "
+                         f"CAP_SYS_NICE or an RLIMIT_RTPRIO of at least {n}, and a cpu cgroup with a real-time "
+                         f"budget (cpu.rt_runtime_us > 0)")
 
 
 def _node_name(text: str) -> str:

@@ -6,6 +6,7 @@ import json
 import os
 import resource
 import signal
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -81,6 +82,7 @@ class Supervisor:
         self.dupes_since: dict[str, float] = {}      # duplicate line -> when first seen (plan.dupe_persist_s)
         self.allowed_seen: set[tuple[str, str]] = set()      # (topic, node) of --allow-publisher, reported once
         self.views_down: set[str] = set()
+        self.start_fault: Optional[Fault] = None     # a process that could not be started (start)
 
     def say(self, text: str, err: bool = False) -> None:
         self.progress.end_line()
@@ -95,7 +97,13 @@ class Supervisor:
             else:
                 env[name] = value
         for p in self.plan.procs:
-            p.start(env)
+            try:
+                p.start(env)
+            except (OSError, subprocess.SubprocessError) as exc:     # the ones started are stopped by the caller
+                how = (f"SCHED_FIFO at {p.rt_priority} refused in the child" if p.rt_priority
+                       and isinstance(exc, subprocess.SubprocessError) else str(exc))
+                self.start_fault = Fault(self._who(p), f"could not start ({how})")
+                return
             if not self.opts.quiet:
                 extra = f" -> {self.plan.bag}" if p.role == "recorder" else ""
                 self.say(f"[run] {p.label}{extra} (pid {p.pid})")
@@ -396,7 +404,10 @@ def run_plan(opts: Options, sc: Any, out: Path, plan: Plan) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     try:
         sup.start()
-        sup.loop()
+        if sup.start_fault is not None:
+            sup.fault(sup.start_fault)
+        else:
+            sup.loop()
         if sup.outcome.stopping_faults() or sup.outcome.interrupted:
             sup.estop()
         sup.stop()

@@ -53,6 +53,7 @@ from typing import Any, Callable, Optional
 import yaml
 
 from ..core.scenario import load_scenario
+from ..supervisor.options import UsageError, check_rt_priority
 from . import analysis
 from .multihost import MultiHostRun
 from .netns import NetBed
@@ -94,6 +95,17 @@ def _at(t_wall: float) -> None:
         time.sleep(left)
 
 
+def _rt_priority(say: Callable[[str], None]) -> int:
+    """CONTROL_RT_PRIORITY where this machine grants SCHED_FIFO, else 0 (normal priority) and one line: the
+    plants may then fall behind real time, and the recovery is not judged (test_multihost's REALTIME_MIN)."""
+    try:
+        check_rt_priority(CONTROL_RT_PRIORITY)
+    except UsageError as exc:
+        say(f"campaign: {exc}; the hosts run at normal priority")
+        return 0
+    return CONTROL_RT_PRIORITY
+
+
 def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Optional[float] = None,
                  say: Callable[[str], None] = lambda s: None, timeout_s: float = 420.0) -> dict[str, Any]:
     """One combined run of ``kind`` (module docstring) under ``root``; its figures (also ``root/figures.json``)."""
@@ -104,8 +116,9 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
     config = make_config(source, root / "scenario.yaml", tvf_s or TVF_S[kind], partial)
     sc = load_scenario(config, deployment_field=False)
     bed = NetBed(HOSTS)
-    run = MultiHostRun(bed, config, root, domain, options=("--case", "2", "--control-rt-priority",
-                                                                     str(CONTROL_RT_PRIORITY)))
+    rt = _rt_priority(say)
+    run = MultiHostRun(bed, config, root, domain,
+                       options=("--case", "2", *(("--control-rt-priority", str(rt)) if rt else ())))
     faults: list[dict[str, Any]] = []
     started = time.time()
     load_before = _load()
@@ -169,6 +182,7 @@ def run_campaign(kind: str, root: Path, source: Path, domain: int, tvf_s: Option
         bed.down()
     figures = _figures(kind, root, sc, run, faults, statuses, settled_at)
     figures["load_before"] = load_before
+    figures["control_rt_priority"] = rt
     (root / "figures.json").write_text(json.dumps(figures, indent=2, default=str))
     return figures
 
