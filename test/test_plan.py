@@ -369,3 +369,30 @@ def test_a_process_that_cannot_start_is_a_node_failure_naming_it_and_the_started
         assert not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text().split()[2], pid
     assert "quadrotor_leader" in next(ln for ln in r.stdout.splitlines() if ln.startswith("NOT STARTED"))
     assert verdict["killed"] == [], verdict           # stopped by SIGINT, none SIGKILLed
+
+
+CPU_CGROUP = Path("/sys/fs/cgroup/cpu")
+
+
+def test_sched_fifo_refused_by_a_cgroup_without_a_realtime_budget_is_one_line_and_exit_2(tmp_path):
+    """Root is not enough: in a cpu cgroup whose ``cpu.rt_runtime_us`` is 0 (Docker's, systemd slices'
+    default) SCHED_FIFO is refused with EPERM. ``--control-rt-priority`` tries it at start and refuses in one
+    line, exit 2, before anything starts (it used to pass the check and die in a traceback, exit 1, after the
+    recorder had started). Needs root and cgroup v1's cpu controller with RT group scheduling, else skipped."""
+    if os.geteuid() != 0 or not (CPU_CGROUP / "cpu.rt_runtime_us").is_file():
+        pytest.skip("needs root and /sys/fs/cgroup/cpu/cpu.rt_runtime_us (cgroup v1, CONFIG_RT_GROUP_SCHED)")
+    group = CPU_CGROUP / f"uav_ugv_test_nort_{os.getpid()}"
+    group.mkdir()
+    try:
+        assert (group / "cpu.rt_runtime_us").read_text().strip() == "0"        # a new group has no budget
+        enter = f"echo $$ > {group / 'cgroup.procs'} && exec \"$@\""
+        r = subprocess.run(["bash", "-c", enter, "bash", str(REPO / "scripts" / "run_scenario.sh"), str(CASE2),
+                            "--mode", "realtime", "--control-rt-priority", "10", "--out", str(tmp_path / "run")],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2, r.stdout + r.stderr
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+        assert len(lines) == 1 and "--control-rt-priority 10: SCHED_FIFO refused here (Operation not permitted)" \
+            in lines[0] and "cpu.rt_runtime_us" in lines[0], r.stderr
+        assert "[run]" not in r.stdout and not (tmp_path / "run" / "bag").exists(), r.stdout      # nothing started
+    finally:
+        group.rmdir()

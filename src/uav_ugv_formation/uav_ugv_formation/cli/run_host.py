@@ -56,7 +56,7 @@ process that saw the end leaves in up to 6 s over a starved link.
 computer's plant or bridge, controller and torque loop, with their DDS threads; the ground station's
 leader and broadcaster) run under SCHED_FIFO at priority N, so that on a loaded computer the control
 loop is not queued behind the recorder, the supervisor and anything else (needs root, CAP_SYS_NICE or
-an RLIMIT_RTPRIO of N: refused otherwise). The test bed gives 10: at load 9-13 on its 2 cores the
+an RLIMIT_RTPRIO of N, and a cpu cgroup with a real-time budget: tried at start, exit 2 otherwise). The test bed gives 10: at load 9-13 on its 2 cores the
 plants at normal priority missed 13-19 % of their 20 ms ticks (a nice value does not help: -5 missed as
 many; docs/multihost.md). The kernel's RT throttling (95 % of each second) bounds a runaway.
 ``--allow-publisher NODE`` (repeatable): as ``run_scenario.sh``'s, the
