@@ -26,6 +26,18 @@
     learns at once what it missed and is given it, or told it is gone, and delivers the
     fresh samples behind it (measured before: up to 0.55 s until the first fresh leader
     state after a 0.5 s cut).
+
+  Fast DDS's asynchronous sender thread (dds.asyn, the builtin flow controller: resends, late
+  joiners, what a synchronous write could not send) runs at the normal policy (SCHED_OTHER)
+  even in a process started under SCHED_FIFO (run_scenario.sh / run_host.sh
+  --control-rt-priority). Its loop (Fast DDS 2.14) retries at once, without waiting, while a
+  writer's mutex is held by another thread (ros2/rmw_fastrtps#666). Under SCHED_FIFO that
+  thread never yields to the holder, a thread of its own process at the same priority: seen
+  here, the broadcaster's and a controller's dds.asyn spun at 100 % on both cores for 20 min,
+  the run never reached Task 2, and everything at normal priority (supervisor, recorder)
+  starved. At the normal policy every SCHED_FIFO thread preempts it, the holder included.
+  The graph's own writes are synchronous (rmw_fastrtps's default): they stay at the
+  process's priority.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -37,6 +49,10 @@
   </transport_descriptors>
   <participant profile_name="uav_net_udp_only" is_default_profile="true">
     <rtps>
+      <!-- the asynchronous sender at the normal policy, whatever the process's (see the header) -->
+      <builtin_controllers_sender_thread>
+        <scheduling_policy>0</scheduling_policy>
+      </builtin_controllers_sender_thread>
       <userTransports>
         <transport_id>uav_udp_only</transport_id>
       </userTransports>

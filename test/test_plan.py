@@ -396,3 +396,44 @@ def test_sched_fifo_refused_by_a_cgroup_without_a_realtime_budget_is_one_line_an
         assert "[run]" not in r.stdout and not (tmp_path / "run" / "bag").exists(), r.stdout      # nothing started
     finally:
         group.rmdir()
+
+
+THREADS = """
+import os, sys, time
+import rclpy
+rclpy.init()
+node = rclpy.create_node("thread_probe")
+from std_msgs.msg import String
+node.create_publisher(String, "thread_probe", 10)
+time.sleep(0.5)
+for tid in sorted(os.listdir("/proc/self/task")):
+    comm = open(f"/proc/self/task/{tid}/comm").read().strip()
+    print(comm, os.sched_getscheduler(int(tid)), os.sched_getparam(int(tid)).sched_priority)
+"""
+
+
+@pytest.mark.parametrize("profile", ["fastdds_default.xml", "fastdds_localhost.xml", "fastdds_net.xml"])
+def test_the_dds_sender_thread_runs_at_the_normal_policy_in_a_sched_fifo_process(tmp_path, profile):
+    """Each of our Fast DDS profiles puts the asynchronous sender thread (dds.asyn: its loop retries without
+    waiting while another thread holds a writer's mutex, ros2/rmw_fastrtps#666) at SCHED_OTHER in a process
+    started under SCHED_FIFO (``--control-rt-priority``); every other thread keeps the process's SCHED_FIFO.
+    Without it, two such threads once spun on both cores for 20 minutes, starving their mutexes' holders (same
+    priority) and everything at normal priority: the run never reached Task 2."""
+    from graph_util import graph_env, require_graph
+
+    require_graph()
+    try:
+        check_rt_priority(10)
+    except UsageError as exc:
+        pytest.skip(str(exc))
+    env = {**graph_env(), "FASTRTPS_DEFAULT_PROFILES_FILE": str(REPO / "config" / profile)}
+    log = tmp_path / "threads.log"
+    p = Proc("thread_probe", [sys.executable, "-c", THREADS], log, (), rt_priority=10)
+    p.start(env)
+    assert p.popen.wait(60) == 0, log.read_text()
+    rows = [ln.split() for ln in log.read_text().splitlines() if len(ln.split()) == 3 and ln.split()[1].isdigit()]
+    policy = {comm: (int(pol), int(prio)) for comm, pol, prio in rows}
+    senders = [c for c in policy if c.startswith("dds.asyn")]
+    assert senders and all(policy[c] == (os.SCHED_OTHER, 0) for c in senders), rows
+    others = [(c, v) for c, v in policy.items() if not c.startswith("dds.asyn")]
+    assert len(others) >= 3 and all(v == (os.SCHED_FIFO, 10) for _, v in others), rows
