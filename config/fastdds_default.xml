@@ -15,8 +15,8 @@
 
   Fast DDS's asynchronous sender thread (dds.asyn, the builtin flow controller: resends, late
   joiners, what a synchronous write could not send) runs at the normal policy (SCHED_OTHER)
-  even in a process started under SCHED_FIFO (run_scenario.sh / run_host.sh
-  --control-rt-priority). Its loop (Fast DDS 2.14) retries at once, without waiting, while a
+  even in a process started under SCHED_FIFO (the control-rt-priority option of
+  run_scenario.sh and run_host.sh). Its loop (Fast DDS 2.14) retries at once, without waiting, while a
   writer's mutex is held by another thread (ros2/rmw_fastrtps#666). Under SCHED_FIFO that
   thread never yields to the holder, a thread of its own process at the same priority: seen
   here, the broadcaster's and a controller's dds.asyn spun at 100 % on both cores for 20 min,

@@ -426,6 +426,9 @@ def test_the_dds_sender_thread_runs_at_the_normal_policy_in_a_sched_fifo_process
         check_rt_priority(10)
     except UsageError as exc:
         pytest.skip(str(exc))
+    import xml.etree.ElementTree as ET
+
+    ET.parse(REPO / "config" / profile)        # well-formed (Fast DDS's own parser accepts "--" in a comment)
     env = {**graph_env(), "FASTRTPS_DEFAULT_PROFILES_FILE": str(REPO / "config" / profile)}
     log = tmp_path / "threads.log"
     p = Proc("thread_probe", [sys.executable, "-c", THREADS], log, (), rt_priority=10)
