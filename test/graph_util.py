@@ -28,6 +28,17 @@ def import_ros_or_skip() -> None:
         pytest.importorskip("uav_ugv_msgs.msg")
 
 
+def require_sched_fifo(priority: int) -> None:
+    """Skip, with the supervisor's own one-line reason, where this process may not start children under
+    SCHED_FIFO at ``priority`` (``supervisor.options.check_rt_priority``: tried, not inferred)."""
+    from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
+
+    try:
+        check_rt_priority(priority)
+    except UsageError as exc:
+        pytest.skip(str(exc))
+
+
 def require_graph() -> None:
     """Fail (under scripts/test.sh) or skip (bare pytest) when the workspace is not built and sourced."""
     try:

@@ -29,14 +29,13 @@ import yaml
 
 from uav_ugv_formation.core.status import ExitStatus
 
-from graph_util import REPO, executable, graph_env, require_graph, stop, wait_for
+from graph_util import REPO, executable, graph_env, require_graph, require_sched_fifo, stop, wait_for
 from uav_ugv_formation.core.command_gate import (CONFLICT, FUTURE, LATE_DUPLICATE, NONFINITE, OUT_OF_ORDER, STALE,
                                                  CommandGate, latency_summary)
 from uav_ugv_formation.core.formation import PHASE_DONE, PHASE_TVF, ShapeBroadcasterCore
 from uav_ugv_formation.core.limits import (RobotLimits, acceleration_capability, ramp, reentry_time,
                                            saturate_command, saturate_torques)
 from uav_ugv_formation.core.scenario import load_scenario
-from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
 from uav_ugv_formation.core.sim import leader_planar, next_task_time, sim_parts, simulate
 
 CONFIG = REPO / "config"
@@ -452,10 +451,7 @@ def test_leader_paused_3s_robots_hold_then_reengage(tmp_path, mode):
     setting docs/graph.md recommends on a loaded host): it must not diverge."""
     fifo = mode == "realtime-fifo"
     if fifo:
-        try:
-            check_rt_priority(10)
-        except UsageError as exc:
-            pytest.skip(str(exc))
+        require_sched_fifo(10)
         mode = "realtime"
     config = _scenario(tmp_path, duration=14.0)
     rc, out, probe, _ = _run_with_probe(tmp_path, config, mode, during=_pause_leader(3.0),

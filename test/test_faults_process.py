@@ -138,7 +138,7 @@ def assert_clean_stop(run: Run, rc: int, status: int, node: str, words: tuple[st
         assert sorted(v["estop"]["zero_velocity_seen"]) == list(ROBOTS), (
             v["estop"], v["killed"], v["processes"].get("ugv_plant"), run.text[-3000:],
             plant.read_text()[-2000:] if plant.is_file() else "no plant log")
-        log = (run.out / "logs" / "ugv_plant.log").read_text()
+        log = plant.read_text()
         for r in ROBOTS:
             assert f"estop: {r} braked to zero velocity" in log, log[-2000:]
     # no process left

@@ -99,13 +99,10 @@ def test_a_process_starts_under_its_realtime_priority(tmp_path):
     import os
     import sys
 
-    from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
+    from graph_util import require_sched_fifo
     from uav_ugv_formation.supervisor.procs import Proc
 
-    try:
-        check_rt_priority(7)
-    except UsageError as exc:
-        pytest.skip(str(exc))
+    require_sched_fifo(7)
     probe = "import os; print(os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority)"
     for prio, expect in ((7, "True 7"), (0, "False 0")):
         log = tmp_path / f"probe{prio}.log"

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import pytest
 
-from graph_util import wait_for
+from graph_util import require_sched_fifo, wait_for
 from uav_ugv_formation.cli import run_scenario
 from uav_ugv_formation.core.scenario import load_scenario
 from uav_ugv_formation.ros import topics
 from uav_ugv_formation.ros.recorder_gate import GateState
-from uav_ugv_formation.supervisor.options import UsageError, check_rt_priority
+from uav_ugv_formation.supervisor.options import UsageError
 from uav_ugv_formation.supervisor.plan import make_plan, robot_endpoints
 from uav_ugv_formation.supervisor.procs import Proc, stop_in_order
 from uav_ugv_formation.supervisor.watch import ProgressWatch, Watched
@@ -301,10 +301,7 @@ def test_the_view_stops_first(tmp_path):
 def test_control_rt_priority_puts_the_control_loop_under_sched_fifo(tmp_path):
     """--control-rt-priority N (realtime): every graph process but the visualizer alone starts under SCHED_FIFO at
     N; the recorder does not. Lockstep and bad values are refused naming the option; 0 is off."""
-    try:
-        check_rt_priority(10)
-    except UsageError as exc:
-        pytest.skip(str(exc))
+    require_sched_fifo(10)
     _, _, plan = _sim_plan(tmp_path / "rt", "--mode", "realtime", "--compose", "none", "--control-rt-priority", "10")
     prio = {p.label: p.rt_priority for p in plan.procs}
     assert prio["recorder"] == 0 and prio["formation_visualizer"] == 0, prio
@@ -422,10 +419,7 @@ def test_the_dds_sender_thread_runs_at_the_normal_policy_in_a_sched_fifo_process
     from graph_util import graph_env, require_graph
 
     require_graph()
-    try:
-        check_rt_priority(10)
-    except UsageError as exc:
-        pytest.skip(str(exc))
+    require_sched_fifo(10)
     import xml.etree.ElementTree as ET
 
     ET.parse(REPO / "config" / profile)        # well-formed (Fast DDS's own parser accepts "--" in a comment)
@@ -435,8 +429,8 @@ def test_the_dds_sender_thread_runs_at_the_normal_policy_in_a_sched_fifo_process
     p.start(env)
     assert p.popen.wait(60) == 0, log.read_text()
     rows = [ln.split() for ln in log.read_text().splitlines() if len(ln.split()) == 3 and ln.split()[1].isdigit()]
-    policy = {comm: (int(pol), int(prio)) for comm, pol, prio in rows}
-    senders = [c for c in policy if c.startswith("dds.asyn")]
-    assert senders and all(policy[c] == (os.SCHED_OTHER, 0) for c in senders), rows
-    others = [(c, v) for c, v in policy.items() if not c.startswith("dds.asyn")]
-    assert len(others) >= 3 and all(v == (os.SCHED_FIFO, 10) for _, v in others), rows
+    threads = [(comm, (int(pol), int(prio))) for comm, pol, prio in rows]     # every thread: names repeat
+    senders = [v for c, v in threads if c.startswith("dds.asyn")]
+    assert senders and all(v == (os.SCHED_OTHER, 0) for v in senders), rows
+    others = [v for c, v in threads if not c.startswith("dds.asyn")]
+    assert len(others) >= 3 and all(v == (os.SCHED_FIFO, 10) for v in others), rows
