@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -21,6 +22,19 @@ def _last_line(log: Path) -> str:
     except OSError:
         return ""
     return lines[-1] if lines else ""
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
+
+
+def log_tail(log: Path, n: int = 8, width: int = 300) -> list[str]:
+    """The last ``n`` non-empty lines of a log, terminal colours (Fast DDS's) removed, each cut to ``width``."""
+    try:
+        text = log.read_text(errors="replace")
+    except OSError:
+        return []
+    lines = [_ANSI.sub("", ln).strip() for ln in text.splitlines()]
+    return [ln if len(ln) <= width else ln[: width - 3] + "..." for ln in lines if ln][-n:]
 
 
 def published_counts(stats_dir: Path) -> dict[str, int]:

@@ -20,7 +20,7 @@ from ..ros.teardown import bounded_teardown
 from .plan import Plan
 from .procs import Proc, describe_exit, node_status, pids_running_node, stop_in_order
 from .watch import Fault, ProgressWatch, run_time
-from .results import _last_line, _processes, diverged_nodes, latency_line, print_summary, report_counts
+from .results import _last_line, _processes, log_tail, diverged_nodes, latency_line, print_summary, report_counts
 
 from .options import Options, UsageError
 
@@ -32,6 +32,7 @@ ZERO_WAIT_S = 2.0            # ... and for zero-velocity odometry of every robot
 ZERO_WAIT_ROBOTS_S = 5.0     # ... on Robotinos (from 0.68 m/s: the robot's 500 ms motor timeout, or its 1.7 s ramp)
 DUPES_EVERY_S = 0.5
 GROUND_EVERY_S = 0.2      # a robot host looks for the ground station's writers (supervisor/ground.py)
+FAULT_LOG_LINES = 8        # lines of the blamed process's log printed under a fault
 CLOSE_S = 10.0            # the supervisor's own ROS node torn down within this, else it exits without (close_bounded)
 
 
@@ -122,6 +123,18 @@ class Supervisor:
                                     "stopped_run": stops_run})
         self.say(f"[run] FAULT at t = {run_time(self.watch):.2f} s: {f.line()}"
                  + ("" if stops_run else " (the run goes on)"), err=True)
+        proc = self._proc_of(f.node)
+        if proc is not None and proc.log.is_file():
+            self.outcome.faults[-1]["log"] = str(proc.log)
+            tail = log_tail(proc.log, FAULT_LOG_LINES)
+            where = proc.log.relative_to(self.out) if proc.log.is_relative_to(self.out) else proc.log
+            self.say(f"[run]   {where}, its last {len(tail)} lines:" if tail else f"[run]   {where} is empty", err=True)
+            for line in tail:
+                self.say(f"[run]   | {line}", err=True)
+
+    def _proc_of(self, node: str) -> Optional[Proc]:
+        """The process a fault blames: the one running ``node`` (a node name or a process label)."""
+        return next((p for p in self.plan.procs if node == self._who(p) or node in p.nodes or node == p.label), None)
 
     def _check_views(self) -> None:
         """The live view exited during the run: a node failure (4) that does not stop the run."""
