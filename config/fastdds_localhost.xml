@@ -1,18 +1,34 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS profile for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST with many processes.
+  Fast DDS profile for localhost-only discovery (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST,
+  what the tests and benchmarks use): UDPv4 on 127.0.0.1 only, no shared memory.
 
-  With localhost-only discovery rmw_fastrtps turns multicast off and gives every
-  participant the initial peer 127.0.0.1 without a port; Fast DDS then announces
-  itself to the unicast discovery ports of participant indices 0 .. maxInitialPeersRange-1
-  only, and that range defaults to 4. Measured here: the 43 processes of a 20-robot
-  graph (one process per node) never all matched (the plant kept waiting for some
-  robots); with this profile (range 64) the same run completes.
+  scripts/_common.sh points FASTRTPS_DEFAULT_PROFILES_FILE here when the range is
+  LOCALHOST, the RMW is Fast DDS, ROS_STATIC_PEERS is empty and no profile of the user's
+  is set, and it then sets ROS_AUTOMATIC_DISCOVERY_RANGE to SYSTEM_DEFAULT (UAV_DISCOVERY_RANGE
+  keeps LOCALHOST): under LOCALHOST rmw_fastrtps (Jazzy, participant.cpp) switches the
+  profile's transports off and adds its own, shared memory and UDPv4, whatever the profile
+  says; under SYSTEM_DEFAULT it leaves the participant to this profile. The scope stays the
+  host: every socket is bound to 127.0.0.1, discovery is unicast to 127.0.0.1 only
+  (metatraffic multicast is off because a unicast metatraffic locator is given).
 
-  scripts/_common.sh points FASTRTPS_DEFAULT_PROFILES_FILE here when
-  ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST, the RMW is Fast DDS and no profile file
-  is set already. Transports as Fast DDS's builtin ones (shared memory + UDPv4),
-  only the range differs.
+  Why no shared memory. Fast DDS 2.14's shared-memory transport declares a port dead when its
+  listener thread has not woken for about 1 s (healthy_check_timeout_ms 1000: the port
+  watchdog of any process that has the port open, or the healthy check of one opening it)
+  and then removes and recreates the port; the owner keeps listening on the removed segment
+  and receives nothing more through it (eProsima/Fast-DDS#5737, #6117, ros2/rmw_fastrtps#860:
+  many nodes started at once on a loaded machine). Seen here in CI: of the 13 processes of
+  a short Sec. 7.1 run on 2 vCPUs, ugv3's torque controller never received a message (its
+  publisher was discovered; no error logged; odometry and commands reached everyone else),
+  lockstep step 0 stalled and the supervisor stopped the run (exit 4). Loopback UDP has no
+  such state: the kernel delivers or the reliable protocol repairs. Measured here, Sec. 7.1
+  Case 2, one process per node, 3 runs each: lockstep wall 25.8 s and CPU 40.2 s (shared
+  memory) against 25.6 s and 40.7 s (this profile), same Table 2 to the last digit; realtime
+  p95 pose-to-torque latency 0 ms with both.
+
+  Participant indices: Fast DDS announces a participant to the unicast discovery ports of
+  indices 0 .. maxInitialPeersRange - 1 of each initial peer; 64 here (its default 4 left
+  the 43 processes of a 20-robot graph, one process per node, never all matched).
 
   Writers announce (heartbeat) every 0.1 s instead of Fast DDS's 3 s, as in
   config/fastdds_default.xml (see there: a reader that missed samples, e.g. a process
@@ -33,24 +49,34 @@
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
-      <transport_id>uav_shm</transport_id>
-      <type>SHM</type>
-    </transport_descriptor>
-    <transport_descriptor>
-      <transport_id>uav_udp_peers64</transport_id>
+      <transport_id>uav_udp_loopback</transport_id>
       <type>UDPv4</type>
+      <interfaceWhiteList>
+        <address>127.0.0.1</address>
+      </interfaceWhiteList>
       <maxInitialPeersRange>64</maxInitialPeersRange>
     </transport_descriptor>
   </transport_descriptors>
-  <participant profile_name="uav_localhost_many_peers" is_default_profile="true">
+  <participant profile_name="uav_localhost_udp" is_default_profile="true">
     <rtps>
+      <builtin>
+        <!-- a unicast metatraffic locator: Fast DDS then opens no multicast discovery locator -->
+        <metatrafficUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </metatrafficUnicastLocatorList>
+        <initialPeersList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </initialPeersList>
+      </builtin>
+      <defaultUnicastLocatorList>
+        <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+      </defaultUnicastLocatorList>
       <!-- the asynchronous sender at the normal policy, whatever the process's (see the header) -->
       <builtin_controllers_sender_thread>
         <scheduling_policy>0</scheduling_policy>
       </builtin_controllers_sender_thread>
       <userTransports>
-        <transport_id>uav_shm</transport_id>
-        <transport_id>uav_udp_peers64</transport_id>
+        <transport_id>uav_udp_loopback</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>

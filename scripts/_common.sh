@@ -4,7 +4,8 @@
 #   UAV_ROOT              repo root
 #   uav_activate          activate .venv and source install/setup.bash (and, for Fast DDS
 #                         without a profile of the user's, config/fastdds_default.xml or,
-#                         under localhost-only discovery, config/fastdds_localhost.xml)
+#                         under localhost-only discovery, config/fastdds_localhost.xml:
+#                         UDP on 127.0.0.1, no shared memory, range SYSTEM_DEFAULT)
 #   tf2_msgs_provider     the ROS prefix that has its own tf2_msgs (setup.sh skips ours then)
 #   run_exe PKG EXE ARGS  `ros2 run PKG EXE ARGS` when ros2 is on PATH, else the
 #                         executable colcon installed under install/ (UAV_EXEC=1: exec it)
@@ -26,15 +27,31 @@ uav_activate() {
     ((had_u)) && set -u
     # Unless the user has a Fast DDS profile of their own: writers announce every 0.1 s
     # (config/fastdds_default.xml: a reader that missed samples waited up to 3 s), and
-    # localhost-only discovery, which reaches 4 participants' ports by default, is widened
-    # for large graphs (config/fastdds_localhost.xml). UAV_FASTDDS_PROFILE names the one
-    # chosen here, so scripts with a profile of their own (run_host.sh) may replace it.
-    if [[ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" == rmw_fastrtps_cpp &&
-          -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]]; then
-        if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST ]]; then
+    # localhost-only discovery runs over UDP on 127.0.0.1 without shared memory, with the
+    # initial-peer range widened for large graphs (config/fastdds_localhost.xml; its header
+    # says why). rmw_fastrtps replaces a profile's transports with its own (shared memory
+    # among them) under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so the range becomes
+    # SYSTEM_DEFAULT there (the profile keeps discovery on this host) and UAV_DISCOVERY_RANGE
+    # keeps LOCALHOST; with ROS_STATIC_PEERS set, LOCALHOST stays as it is. UAV_FASTDDS_PROFILE
+    # names the profile chosen here: one of these two profiles equal to it is ours, chosen again
+    # for the range now set (a test suite started without a range runs graphs with LOCALHOST);
+    # scripts with a profile of their own (run_host.sh: config/fastdds_net.xml) may replace it.
+    local profile="${FASTRTPS_DEFAULT_PROFILES_FILE:-}${FASTDDS_DEFAULT_PROFILES_FILE:-}" ours=0
+    if [[ -z "$profile" ]]; then
+        ours=1
+    elif [[ "$profile" == "${UAV_FASTDDS_PROFILE:-}" && ( "$profile" == "$UAV_ROOT/config/fastdds_default.xml" ||
+            "$profile" == "$UAV_ROOT/config/fastdds_localhost.xml" ) ]]; then
+        ours=1
+    fi
+    if [[ "${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}" == rmw_fastrtps_cpp && $ours == 1 ]]; then
+        unset FASTDDS_DEFAULT_PROFILES_FILE
+        if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST && -z "${ROS_STATIC_PEERS:-}" ]] ||
+           [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == SYSTEM_DEFAULT && "${UAV_DISCOVERY_RANGE:-}" == LOCALHOST ]]; then
             export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_localhost.xml"
+            export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT UAV_DISCOVERY_RANGE=LOCALHOST
         else
             export FASTRTPS_DEFAULT_PROFILES_FILE="$UAV_ROOT/config/fastdds_default.xml"
+            unset UAV_DISCOVERY_RANGE
         fi
         export UAV_FASTDDS_PROFILE="$FASTRTPS_DEFAULT_PROFILES_FILE"
     fi

@@ -217,31 +217,120 @@ def test_composed_graph_gives_the_same_run(tmp_path, compose):
     assert all(c["published"] == c["recorded"] for c in counts.values()), counts
 
 
-@pytest.mark.parametrize("range_, preset, expected", [
-    ("LOCALHOST", None, "config/fastdds_localhost.xml"),     # widened initial-peer range, 0.1 s heartbeats
-    ("LOCALHOST", "/my/own.xml", "/my/own.xml"),              # a user's profile is kept
-    ("SUBNET", None, "config/fastdds_default.xml"),           # multicast discovery: 0.1 s heartbeats only
-    ("SUBNET", "/my/own.xml", "/my/own.xml"),
+@pytest.mark.parametrize("range_, preset, ours, expected, range_after", [
+    # localhost-only discovery: UDP on 127.0.0.1 without shared memory; the range rmw_fastrtps leaves to the profile
+    ("LOCALHOST", None, False, "config/fastdds_localhost.xml", "SYSTEM_DEFAULT"),
+    ("LOCALHOST", "/my/own.xml", False, "/my/own.xml", "LOCALHOST"),     # a user's profile is kept, and the range
+    ("SUBNET", None, False, "config/fastdds_default.xml", "SUBNET"),    # multicast discovery: 0.1 s heartbeats only
+    ("SUBNET", "/my/own.xml", False, "/my/own.xml", "SUBNET"),
+    # ours, chosen by an earlier activation without a range (scripts/test.sh), chosen again for LOCALHOST
+    ("LOCALHOST", "config/fastdds_default.xml", True, "config/fastdds_localhost.xml", "SYSTEM_DEFAULT"),
+    # run_host.sh's own profile (it sets UAV_FASTDDS_PROFILE to it) is kept by the nodes' scripts
+    ("SUBNET", "config/fastdds_net.xml", True, "config/fastdds_net.xml", "SUBNET"),
 ])
-def test_fast_dds_gets_our_profile_unless_the_user_has_one(range_, preset, expected):
+def test_fast_dds_gets_our_profile_unless_the_user_has_one(range_, preset, ours, expected, range_after):
     import os
     import xml.etree.ElementTree as ET
     env = {k: v for k, v in os.environ.items()
-           if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE", "UAV_FASTDDS_PROFILE")}
+           if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE", "UAV_FASTDDS_PROFILE",
+                        "UAV_DISCOVERY_RANGE", "ROS_STATIC_PEERS")}
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = range_
     if preset:
-        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = preset
-    p = subprocess.run(["bash", "-c", f'source "{SCRIPTS}/_common.sh" && uav_activate && '
-                                      'echo "${FASTRTPS_DEFAULT_PROFILES_FILE:-}|${UAV_FASTDDS_PROFILE:-}"'],
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(REPO / preset) if preset.startswith("config/") else preset
+        if ours:
+            env["UAV_FASTDDS_PROFILE"] = env["FASTRTPS_DEFAULT_PROFILES_FILE"]
+    p = subprocess.run(["bash", "-c", f'source "{SCRIPTS}/_common.sh" && uav_activate && echo '
+                                      '"${FASTRTPS_DEFAULT_PROFILES_FILE:-}|${UAV_FASTDDS_PROFILE:-}|'
+                                      '${ROS_AUTOMATIC_DISCOVERY_RANGE:-}|${UAV_DISCOVERY_RANGE:-}"'],
                        capture_output=True, text=True, timeout=60, env=env)
     assert p.returncode == 0, p.stderr
-    got, ours = p.stdout.strip().splitlines()[-1].split("|")
+    got, chosen, range_now, remembered = p.stdout.strip().splitlines()[-1].split("|")
     assert got == (str(REPO / expected) if expected.startswith("config/") else expected)
-    assert ours == (got if expected.startswith("config/") else "")       # what run_host.sh may replace
-    if expected.startswith("config/"):
+    assert chosen == (got if expected.startswith("config/") else "")       # what run_host.sh may replace
+    assert range_now == range_after
+    assert remembered == ("LOCALHOST" if range_after == "SYSTEM_DEFAULT" else "")
+    if expected in ("config/fastdds_default.xml", "config/fastdds_localhost.xml"):
         ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
         root = ET.parse(got).getroot()
         hb = root.find(".//f:data_writer/f:times/f:heartbeatPeriod", ns)
         assert (int(hb.find("f:sec", ns).text), int(hb.find("f:nanosec", ns).text)) == (0, 100_000_000)
         peers = root.find(".//f:maxInitialPeersRange", ns)
         assert (peers.text if peers is not None else None) == ("64" if range_ == "LOCALHOST" else None)
+        kinds = [t.text for t in root.findall(".//f:transport_descriptor/f:type", ns)]
+        assert kinds == (["UDPv4"] if range_ == "LOCALHOST" else [])
+
+
+def _shm_and_udp(pid: int) -> tuple[list[str], list[tuple[str, int]]]:
+    """The Fast DDS shared-memory files a process has mapped, and the (address, port) of its UDP sockets."""
+    import os
+    shm = sorted({ln.split()[-1] for ln in Path(f"/proc/{pid}/maps").read_text().splitlines()
+                  if "/dev/shm/fastrtps" in ln})
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    udp = []
+    for ln in Path(f"/proc/{pid}/net/udp").read_text().splitlines()[1:]:
+        f = ln.split()
+        if f[9] in inodes:
+            addr, port = f[1].split(":")
+            udp.append((".".join(str(int(addr[i:i + 2], 16)) for i in (6, 4, 2, 0)), int(port, 16)))
+    return shm, sorted(udp)
+
+
+PARTICIPANT = "import rclpy, time; rclpy.init(); n = rclpy.create_node('plain_participant'); time.sleep(60)"
+
+
+@pytest.mark.parametrize("how", ["our script", "plain rclpy (control)"])
+def test_a_node_on_one_host_talks_udp_on_loopback_without_shared_memory(tmp_path, how):
+    """Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (the tests', a user's shell) a node started by our scripts
+    maps no Fast DDS shared memory and binds its UDP sockets to 127.0.0.1 only (config/fastdds_localhost.xml,
+    range SYSTEM_DEFAULT: Fast DDS 2.14 declares a shared-memory port dead and recreates it when its listener
+    has not woken for about a second, and its owner then hears nothing through it; the likely cause of a CI
+    run's deaf torque controller). The control is a plain rclpy participant in the same environment:
+    rmw_fastrtps's own LOCALHOST transports, shared memory among them, which the same reading finds."""
+    import os
+    import sys
+
+    from uav_ugv_formation.supervisor.procs import group_members
+    env = graph_env()
+    if how == "our script":
+        argv = [str(SCRIPTS / "run_ugv_plant.sh"), "--scenario", str(REPO / "config" / "sim_case2.yaml"),
+                "--case", "2", "--mode", "lockstep"]        # it waits for the graph (30 s): a participant meanwhile
+    else:
+        argv = [sys.executable, "-c", PARTICIPANT]
+        for k in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE", "UAV_FASTDDS_PROFILE"):
+            env.pop(k, None)
+    log = tmp_path / "node.log"
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    seen: dict[int, tuple] = {}
+
+    def participant_up() -> bool:
+        for pid in group_members(proc.pid):
+            try:
+                shm, udp = _shm_and_udp(pid)
+            except OSError:
+                continue
+            if len(udp) >= 3:         # discovery and user-data sockets bound: the transports are set up
+                seen[pid] = (shm, udp)
+        return bool(seen)
+
+    try:
+        assert wait_for(participant_up, 90), log.read_text()[-2000:]
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    (shm, udp), = seen.values()
+    if how == "our script":
+        assert shm == [] and udp and all(addr == "127.0.0.1" for addr, _ in udp), (shm, udp)
+    else:
+        assert shm and any(addr != "127.0.0.1" for addr, _ in udp), (shm, udp)

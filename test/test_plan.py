@@ -424,6 +424,8 @@ def test_the_dds_sender_thread_runs_at_the_normal_policy_in_a_sched_fifo_process
 
     ET.parse(REPO / "config" / profile)        # well-formed (Fast DDS's own parser accepts "--" in a comment)
     env = {**graph_env(), "FASTRTPS_DEFAULT_PROFILES_FILE": str(REPO / "config" / profile)}
+    if profile == "fastdds_localhost.xml":
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"      # as scripts/_common.sh runs it
     log = tmp_path / "threads.log"
     p = Proc("thread_probe", [sys.executable, "-c", THREADS], log, (), rt_priority=10)
     p.start(env)
