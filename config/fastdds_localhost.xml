@@ -13,18 +13,21 @@
   (metatraffic multicast is off because a unicast metatraffic locator is given).
 
   Why no shared memory. Fast DDS 2.14's shared-memory transport declares a port dead when its
-  listener thread has not woken for about 1 s (healthy_check_timeout_ms 1000: the port
-  watchdog of any process that has the port open, or the healthy check of one opening it)
-  and then removes and recreates the port; the owner keeps listening on the removed segment
+  listener thread has not woken for about a second (its healthy_check_timeout_ms: the port
+  watchdog of any process that has the port open, or the healthy check of one opening it),
+  then removes the port and creates it again; the owner keeps listening on the removed segment
   and receives nothing more through it (eProsima/Fast-DDS#5737, #6117, ros2/rmw_fastrtps#860:
-  many nodes started at once on a loaded machine). Seen here in CI: of the 13 processes of
-  a short Sec. 7.1 run on 2 vCPUs, ugv3's torque controller never received a message (its
-  publisher was discovered; no error logged; odometry and commands reached everyone else),
-  lockstep step 0 stalled and the supervisor stopped the run (exit 4). Loopback UDP has no
-  such state: the kernel delivers or the reliable protocol repairs. Measured here, Sec. 7.1
-  Case 2, one process per node, 3 runs each: lockstep wall 25.8 s and CPU 40.2 s (shared
-  memory) against 25.6 s and 40.7 s (this profile), same Table 2 to the last digit; realtime
-  p95 pose-to-torque latency 0 ms with both.
+  many nodes started at once on a loaded machine). Seen in CI: of the 13 processes of a short
+  Sec. 7.1 run on 2 vCPUs, ugv3's torque controller never received a message (its publisher
+  was discovered, no error logged, odometry and commands reached everyone else), lockstep
+  step 0 stalled and the supervisor stopped the run (exit 4). The mechanism fits that run but
+  is not proven: it did not recur here in 33 runs of the same scenario (17 beside two CPU
+  hogs) nor in 15 starts of 14 participants at once beside four. Loopback UDP keeps no such
+  state: the kernel delivers, or the reliable protocol repairs. Measured here, Sec. 7.1 Case 2,
+  one process per node, 3 runs each: lockstep wall 25.8 s and CPU 40.2 s with shared memory,
+  25.6 s and 40.7 s with this profile, the same Table 2 to the last digit; realtime, 2 runs
+  each, p95 pose-to-torque latency 0 ms with both (max 20 to 40 ms with shared memory, 20 to
+  160 ms with this profile: one tick of 20 ms is the resolution).
 
   Participant indices: Fast DDS announces a participant to the unicast discovery ports of
   indices 0 .. maxInitialPeersRange - 1 of each initial peer; 64 here (its default 4 left
