@@ -104,6 +104,18 @@ def stop(proc: subprocess.Popen, timeout: float = 10.0) -> None:
             proc.wait()
 
 
+def stop_group(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    """SIGINT to the process group of ``proc`` (started with ``start_new_session``), SIGKILL after ``timeout``."""
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
 def wait_for(predicate, timeout: float, period: float = 0.05) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:

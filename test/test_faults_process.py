@@ -30,7 +30,7 @@ import pytest
 import yaml
 
 from fault_util import ProbeNode
-from graph_util import REPO, SCRIPTS, graph_env, processes_matching, require_graph, wait_for
+from graph_util import REPO, SCRIPTS, graph_env, processes_matching, require_graph, stop_group, wait_for
 
 CASE2 = REPO / "config" / "sim_case2.yaml"
 ROBOTS = ("ugv1", "ugv2", "ugv3")
@@ -249,13 +249,8 @@ def test_second_controller_of_a_robot_is_refused(tmp_path):
         assert "2 nodes named /ugv1/formation_controller" in why or "2 publishers on /ugv1/cmd_vel" in why, why
     finally:
         probe.close()
-        if dup is not None and dup.poll() is None:
-            os.killpg(dup.pid, signal.SIGINT)
-            try:
-                dup.wait(30)
-            except subprocess.TimeoutExpired:
-                os.killpg(dup.pid, signal.SIGKILL)
-                dup.wait()
+        if dup is not None:
+            stop_group(dup)
         if run.proc.poll() is None:
             run.proc.kill()
 

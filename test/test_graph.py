@@ -22,7 +22,7 @@ import pytest
 import yaml
 
 from graph_util import (REPO, SCRIPTS, executable, graph_env, processes_matching, require_graph, run_scenario, stop,
-                        summary, wait_for)
+                        stop_group, summary, wait_for)
 from uav_ugv_formation.core.scenario import load_scenario
 from uav_ugv_formation.core.sim import simulate
 
@@ -293,7 +293,6 @@ def test_a_node_on_one_host_talks_udp_on_loopback_without_shared_memory(tmp_path
     has not woken for about a second, and its owner then hears nothing through it; the likely cause of a CI
     run's deaf torque controller). The control is a plain rclpy participant in the same environment:
     rmw_fastrtps's own LOCALHOST transports, shared memory among them, which the same reading finds."""
-    import os
     import sys
 
     from uav_ugv_formation.supervisor.procs import group_members
@@ -323,12 +322,7 @@ def test_a_node_on_one_host_talks_udp_on_loopback_without_shared_memory(tmp_path
     try:
         assert wait_for(participant_up, 90), log.read_text()[-2000:]
     finally:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        stop_group(proc)
     (shm, udp), = seen.values()
     if how == "our script":
         assert shm == [] and udp and all(addr == "127.0.0.1" for addr, _ in udp), (shm, udp)
