@@ -17,7 +17,7 @@
   watchdog of any process that has the port open, or the healthy check of one opening it),
   then removes the port and creates it again; the owner keeps listening on the removed segment
   and receives nothing more through it (eProsima/Fast-DDS#5737, #6117, ros2/rmw_fastrtps#860:
-  many nodes started at once on a loaded machine). Seen in CI: of the 13 processes of a short
+  many nodes started at once on a loaded machine). Seen in CI: of the 11 processes of a short
   Sec. 7.1 run on 2 vCPUs, ugv3's torque controller never received a message (its publisher
   was discovered, no error logged, odometry and commands reached everyone else), lockstep
   step 0 stalled and the supervisor stopped the run (exit 4). The mechanism fits that run but
@@ -25,9 +25,10 @@
   hogs) nor in 15 starts of 14 participants at once beside four. Loopback UDP keeps no such
   state: the kernel delivers, or the reliable protocol repairs. Measured here, Sec. 7.1 Case 2,
   one process per node, 3 runs each: lockstep wall 25.8 s and CPU 40.2 s with shared memory,
-  25.6 s and 40.7 s with this profile, the same Table 2 to the last digit; realtime, 2 runs
-  each, p95 pose-to-torque latency 0 ms with both (max 20 to 40 ms with shared memory, 20 to
-  160 ms with this profile: one tick of 20 ms is the resolution).
+  25.6 s and 40.7 s with this profile, the same Table 2 to the last digit; realtime, 6 runs
+  each: CPU 52.1 s and 51.9 s, p95 pose-to-torque latency 0 ms with both, its max 20 to 60 ms
+  with shared memory and 20 to 60 ms with this profile but once 160 ms (the plant's tick,
+  20 ms, is the resolution).
 
   Participant indices: Fast DDS announces a participant to the unicast discovery ports of
   indices 0 .. maxInitialPeersRange - 1 of each initial peer; 64 here (its default 4 left
