@@ -132,19 +132,19 @@ def assert_clean_stop(run: Run, rc: int, status: int, node: str, words: tuple[st
     assert v["status"] == status and v["faults"] and v["faults"][0]["node"].startswith(node.split(" ")[0]), v
     # under the fault line, the blamed process's log: its path, then its last lines (each one a line of that log),
     # or that it is empty (a healthy node logs nothing until something happens)
-    log = Path(v["faults"][0]["log"])
-    assert log.parent == run.out / "logs" and log.is_file(), v["faults"][0]
+    fault_log = Path(v["faults"][0]["log"])
+    assert fault_log.parent == run.out / "logs" and fault_log.is_file(), v["faults"][0]
     i = next(i for i, (_, l) in enumerate(run.lines) if l.startswith("[run] FAULT at"))
     head = run.lines[i + 1][1]
     shown = [l[len("[run]   | "):] for _, l in itertools.takewhile(lambda x: x[1].startswith("[run]   | "),
                                                                         run.lines[i + 2:])]
-    if head == f"[run]   logs/{log.name} is empty":
+    if head == f"[run]   logs/{fault_log.name} is empty":
         assert not shown, shown
     else:
-        assert head == f"[run]   logs/{log.name}, its last {len(shown)} lines:" and 1 <= len(shown) <= 8, \
+        assert head == f"[run]   logs/{fault_log.name}, its last {len(shown)} lines:" and 1 <= len(shown) <= 8, \
             run.text[-3000:]
         logged = {re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", ln).strip()
-                  for ln in log.read_text(errors="replace").splitlines()}
+                  for ln in fault_log.read_text(errors="replace").splitlines()}
         assert all(ln in logged or (ln.endswith("...") and any(x.startswith(ln[:-3]) for x in logged))
                    for ln in shown), (shown, run.text[-3000:])
     # every robot commanded to zero
